@@ -18,22 +18,16 @@ from . import properties
 from .errors import SplineMotionError
 from .ops_common import (
     SplineMotionOperator,
-    _is_animated,
     check_editable,
     check_hierarchy,
-    constraint_warning,
     fit_sparse,
     frame_range,
     key_frames,
-    parent_is_static,
-    parent_matrices,
     progress,
-    rotation_channel_values,
     scene_fps,
     selected_others,
-    world_rotation_to_channels,
-    world_to_location,
 )
+from .targets import is_animated, is_static, read_targets, rotation_path
 from .write import ChannelKeys, validate, write_channels
 
 ARC_TOL = 1e-10  # relative tolerance of the arc-length table
@@ -185,31 +179,29 @@ def plan_motion(context, scene, path_ob, opts) -> PathMotion:
 
 
 # ------------------------------------------------------------------- keys
-def _location_keys(ob, world: np.ndarray, frames: np.ndarray, parents: np.ndarray) -> list[ChannelKeys]:
-    loc = world_to_location(ob, world, parents)
-    return [ChannelKeys("location", i, frames, loc[:, i]) for i in range(3)]
+def _dense_keys(target, world: np.ndarray, rot, frames: np.ndarray) -> list[ChannelKeys]:
+    """Location (and rotation) keys at the scene ``frames`` (written at action frames)."""
+    at = target.action_frames(frames)
+    loc = target.location(world)
+    keys = [ChannelKeys("location", i, at, loc[:, i]) for i in range(3)]
+    if rot is not None:
+        path, values = target.rotation_values(target.channel_quaternions(rot))
+        keys += [ChannelKeys(path, i, at, values[:, i]) for i in range(values.shape[1])]
+    return keys
 
 
-def _rotation_keys(ob, rot: np.ndarray, frames: np.ndarray, parents: np.ndarray) -> list[ChannelKeys]:
-    quats = world_rotation_to_channels(ob, rot, parents)
-    path, values = rotation_channel_values(ob, quats)
-    return [ChannelKeys(path, i, frames, values[:, i]) for i in range(values.shape[1])]
-
-
-def _sparse_keys(ob, motion: PathMotion, opts) -> tuple[list[ChannelKeys], list[str]]:
-    """Sparse location (and rotation) keys within the tolerances (static parents only)."""
+def _sparse_keys(target, motion: PathMotion, opts) -> tuple[list[ChannelKeys], list[str]]:
+    """Sparse location (and rotation) keys within the tolerances (a static map only)."""
     from ..core.keyfit import euler_angle_error, quaternion_angle_error
 
-    if not parent_is_static(ob):
-        raise SplineMotionError(f"sparse keys need {ob.name}'s parent to stand still; bake every N frames instead, "
-                                "or remove the parent's animation")
-    parents = parent_matrices(None, ob, np.zeros(1))
+    ob, parents = target.ob, target.maps
     lin = parents[0, :3, :3]
     f0, f1 = motion.f0, motion.f1
     keys, notes = [], []
+    scale = target.time_scale  # action frames per scene frame
 
     def loc_values(t):
-        return world_to_location(ob, motion.position(t), parents)
+        return target.location(motion.position(t))
 
     def loc_slopes(t):
         return np.linalg.solve(lin, motion.velocity(t).T).T
@@ -218,16 +210,21 @@ def _sparse_keys(ob, motion: PathMotion, opts) -> tuple[list[ChannelKeys], list[
         return np.linalg.norm((fitted - exact) @ lin.T, axis=-1)
 
     fit, more = fit_sparse(f0, f1, loc_values, loc_slopes, opts.tolerance_location, world_error, what="location")
-    keys += [ChannelKeys("location", i, fit.times, fit.values[:, i], fit.slopes[:, i]) for i in range(3)]
+    at = target.action_frames(fit.times)
+    keys += [ChannelKeys("location", i, at, fit.values[:, i], fit.slopes[:, i] / scale) for i in range(3)]
     notes.append(f"{len(fit)} location keys (max error {fit.max_error:.3g})")
     notes += more
     if motion.frames_fn is not None:
+        channel = rotation_path(ob.rotation_mode)
+        if channel == "rotation_axis_angle":
+            raise SplineMotionError(f"sparse rotation keys need {ob.name} in Quaternion or Euler rotation mode "
+                                    "(not Axis Angle); change its mode or bake every N frames")
+
         def rot_values(t):
             t = np.asarray(t, dtype=float)
-            # continuity along the sorted samples, seeded by the start of the range
+            # continuity along the sorted samples, seeded by the F-curve value at the start
             grid = np.unique(np.concatenate([[f0], t]))
-            quats = world_rotation_to_channels(ob, motion.orientation(grid), parents)
-            _path, vals = rotation_channel_values(ob, quats)
+            _path, vals = target.rotation_values(target.channel_quaternions(motion.orientation(grid)))
             return vals[np.searchsorted(grid, t)]
 
         def rot_slopes(t):
@@ -237,26 +234,53 @@ def _sparse_keys(ob, motion: PathMotion, opts) -> tuple[list[ChannelKeys], list[
             v = rot_values(lo)
             return (v[t.size:] - v[: t.size]) / (lo[t.size:] - lo[: t.size])[:, None]
 
-        channel = rotation_channel_values(ob, np.array([[1.0, 0, 0, 0]]))[0]
         err = quaternion_angle_error if channel != "rotation_euler" else euler_angle_error(ob.rotation_mode)
-        if channel == "rotation_axis_angle":
-            raise SplineMotionError(f"sparse rotation keys need {ob.name} in Quaternion or Euler rotation mode "
-                                    "(not Axis Angle); change its mode or bake every N frames")
         rfit, more = fit_sparse(f0, f1, rot_values, rot_slopes, opts.tolerance_rotation, err, what="rotation")
-        keys += [ChannelKeys(channel, i, rfit.times, rfit.values[:, i], rfit.slopes[:, i])
+        at = target.action_frames(rfit.times)
+        keys += [ChannelKeys(channel, i, at, rfit.values[:, i], rfit.slopes[:, i] / scale)
                  for i in range(rfit.values.shape[1])]
         notes.append(f"{len(rfit)} rotation keys (max error {np.degrees(rfit.max_error):.3g} deg)")
         notes += more
     return keys, notes
 
 
+def _float32_warning(ob, keys: list[ChannelKeys], tol: float) -> str | None:
+    """A warning when float32 keys cannot resolve ``tol`` at the baked coordinates."""
+    big = max((float(np.abs(k.values).max()) for k in keys if k.data_path == "location"), default=0.0)
+    step = float(np.spacing(np.float32(big)))
+    if step / 2 > tol:
+        return (f"{ob.name}: its location keys reach {big:.6g}, where float32 keys (as Blender stores them) only "
+                f"resolve steps of {step:.3g}: the motion is rounded by up to {step / 2:.3g}, {step / 2 / tol:.3g} "
+                f"times the location tolerance {tol:.3g}; move the scene (or a parent) nearer the origin")
+    return None
+
+
 @dataclass
 class Plan:
-    """Keys for every object, ready to write."""
+    """Keys for every object, ready to write: ``keys[ob]`` and the action-frame range
+    ``ranges[ob]`` they replace."""
 
     motion: PathMotion
     keys: dict
+    ranges: dict
     notes: list
+    warnings: list = field(default_factory=list)
+
+
+def _path_warnings(path_ob) -> list[str]:
+    what = []
+    if is_animated(path_ob) or not is_static(path_ob):
+        what.append("its object moves (animation, parents or constraints)")
+    data = path_ob.data
+    if getattr(data, "animation_data", None) is not None and (data.animation_data.action is not None
+                                                             or len(data.animation_data.drivers)):
+        what.append("its curve data is animated")
+    if getattr(data, "shape_keys", None) is not None and data.shape_keys.animation_data is not None:
+        what.append("its shape keys are animated")
+    if not what:
+        return []
+    return [f"the path '{path_ob.name}' is animated ({'; '.join(what)}): the bake follows its shape and place "
+            f"at frame {bpy.context.scene.frame_current} only, not as it moves"]
 
 
 def plan_bake(context, scene, objects, path_ob, opts, report_progress=None) -> Plan:
@@ -270,47 +294,56 @@ def plan_bake(context, scene, objects, path_ob, opts, report_progress=None) -> P
         check_editable(ob, opts.new_action)
     check_hierarchy(objects, path_ob)
     motion = plan_motion(context, scene, path_ob, opts)
-    keys, notes = {}, list(motion.notes)
-    if not parent_is_static(path_ob) or _is_animated(path_ob):
-        notes.append(f"the path '{path_ob.name}' is animated: the bake follows it where it is at frame "
-                     f"{scene.frame_current}")
+    notes, warnings = list(motion.notes), _path_warnings(path_ob)
+    sparse = opts.key_mode == "SPARSE"
+    if sparse:
+        for ob in objects:
+            if not is_static(ob):
+                raise SplineMotionError(
+                    f"sparse keys need everything that moves {ob.name} besides its own keys (parents, constraints) "
+                    "to stand still; bake every N frames instead, or remove that animation")
     frames = key_frames(motion.f0, motion.f1, opts.key_step)
-    if opts.key_mode != "SPARSE":  # the same motion for every object: compute it once
+    tgts = read_targets(context, scene, objects, frames[:1] if sparse else frames, report_progress)
+    keys, ranges = {}, {}
+    if not sparse:  # the same motion for every object: compute it once
         t = motion.parameters(frames)
         world = motion.path.curve(t)
         rot = motion.orientation(frames, t)
     for i, ob in enumerate(objects):
-        warning = constraint_warning(ob)
-        if warning:
-            notes.append(warning)
-        if opts.key_mode == "SPARSE":
-            keys[ob], more = _sparse_keys(ob, motion, opts)
+        target = tgts[ob]
+        if sparse:
+            keys[ob], more = _sparse_keys(target, motion, opts)
             notes += [f"{ob.name}: {m}" for m in more]
         else:
-            parents = parent_matrices(scene, ob, frames, report_progress)
-            keys[ob] = _location_keys(ob, world, frames, parents)
-            if rot is not None:
-                keys[ob] += _rotation_keys(ob, rot, frames, parents)
+            keys[ob] = _dense_keys(target, world, rot, frames)
+        ranges[ob] = tuple(target.action_frames([motion.f0, motion.f1]))
+        warning = _float32_warning(ob, keys[ob], opts.tolerance_location)
+        if warning:
+            warnings.append(warning)
         if report_progress is not None:
-            report_progress(0.8 * (i + 1) / len(objects))
-    return Plan(motion, keys, notes)
+            report_progress(0.5 + 0.3 * (i + 1) / len(objects))
+    return Plan(motion, keys, ranges, notes, warnings)
 
 
 def apply_plan(plan: Plan, opts) -> int:
     """Write every object's keys; returns the number of keys written."""
     total = 0
-    f0, f1 = plan.motion.f0, plan.motion.f1
-    for ob, keys in plan.keys.items():  # validate all before writing any
-        validate(ob, keys, (f0, f1))
+    try:
+        for ob, keys in plan.keys.items():  # validate all before writing any
+            validate(ob, keys, plan.ranges[ob])
+    except ValueError as err:
+        raise SplineMotionError(str(err)) from None
     for ob, keys in plan.keys.items():
-        res = write_channels(ob, keys, frame_range=(f0, f1), new_action=opts.new_action)
+        res = write_channels(ob, keys, frame_range=plan.ranges[ob], new_action=opts.new_action)
         total += res.keys_written
     return total
 
 
-def run_bake(context, scene, objects, path_ob, opts, report_progress=None) -> str:
+def run_bake(context, scene, objects, path_ob, opts, report_progress=None, warn=None) -> str:
     """Bake ``objects`` along ``path_ob`` with options ``opts`` (the operator's
-    properties or any object with the same attributes); returns the report."""
+    properties or any object with the same attributes); returns the report. Warnings
+    go to ``warn(text)`` (the operator's WARNING reports), or into the report after
+    "WARNING:" when no ``warn`` is given."""
     plan = plan_bake(context, scene, objects, path_ob, opts, report_progress)
     total = apply_plan(plan, opts)
     m = plan.motion
@@ -323,6 +356,11 @@ def run_bake(context, scene, objects, path_ob, opts, report_progress=None) -> st
         text += f",{cruise} speed {per_frame * scene_fps(scene):.6g} per second"
     if plan.notes:
         text += "; " + "; ".join(plan.notes)
+    for w in plan.warnings:
+        if warn is not None:
+            warn(w)
+        else:
+            text += f"; WARNING: {w}"
     return text
 
 
@@ -351,7 +389,7 @@ class SPLINE_MOTION_OT_bake_along_curve(SplineMotionOperator, bpy.types.Operator
         objects = selected_others(context, exclude=path_ob)
         n = (scene.frame_end - scene.frame_start + 1) * max(len(objects), 1)
         with progress(context, n) as update:
-            return run_bake(context, scene, objects, path_ob, self, update)
+            return run_bake(context, scene, objects, path_ob, self, update, warn=self.warn)
 
 
 CLASSES = (SPLINE_MOTION_OT_bake_along_curve,)

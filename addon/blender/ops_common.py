@@ -13,7 +13,8 @@ import contextlib
 import bpy
 import numpy as np
 
-from . import anim
+from ..core import channels
+from . import anim, targets
 from .errors import SplineMotionError
 
 USER_ERRORS = (SplineMotionError, ValueError)
@@ -25,6 +26,7 @@ class SplineMotionOperator:
     bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context):
+        self._warnings = []
         try:
             message = self.run(context)
         except USER_ERRORS as err:
@@ -93,82 +95,31 @@ def key_frames(f0: float, f1: float, step: int = 1) -> np.ndarray:
 
 
 # ------------------------------------------------------------------- parents
-def _is_animated(ob) -> bool:
-    ad = ob.animation_data
-    if ad is not None and (ad.action is not None or len(ad.drivers) or len(ad.nla_tracks)):
-        return True
-    return any(c.enabled and c.influence > 0 for c in ob.constraints)
-
-
-def parent_is_static(ob) -> bool:
-    """True when nothing above ``ob`` moves over time: no parent, or a chain of object
-    parents without animation, drivers or constraints."""
-    p = ob.parent
-    while p is not None:
-        if _is_animated(p) or p.parent_type not in {"OBJECT"}:
-            return False
-        p = p.parent
-    return ob.parent_type == "OBJECT" or ob.parent is None
-
-
-def _parent_matrix_now(ob) -> np.ndarray:
-    """The 4x4 map from the object's basis (location, rotation, scale) to world space,
-    as Blender evaluates the scene now."""
-    if ob.parent is None:
-        return np.eye(4)
-    if ob.parent_type == "OBJECT":
-        return np.array(ob.parent.matrix_world) @ np.array(ob.matrix_parent_inverse)
-    # Bone, vertex and other parents: what world space makes of the basis.
-    return np.array(ob.matrix_world) @ np.linalg.inv(np.array(ob.matrix_basis))
+# The basis-to-world maps come from the target model (``targets``): what Blender
+# evaluates, parent-curve paths and linear constraints included.
+_is_animated = targets.is_animated
+parent_is_static = targets.is_static
 
 
 def parent_matrices(scene, ob, frames: np.ndarray, progress=None) -> np.ndarray:
-    """(n, 4, 4) basis-to-world maps at ``frames`` (one (1, 4, 4) when the parent chain
-    does not move). Moving parents are evaluated frame by frame with ``frame_set``;
-    the current frame is restored."""
-    if parent_is_static(ob):
-        return _parent_matrix_now(ob)[None]
-    cur, sub = scene.frame_current, scene.frame_subframe
-    out = np.empty((len(frames), 4, 4))
-    try:
-        for i, f in enumerate(frames):
-            whole = int(np.floor(f))
-            scene.frame_set(whole, subframe=float(f - whole))
-            out[i] = _parent_matrix_now(ob)
-            if progress is not None and i % 64 == 0:
-                progress(i / len(frames))
-    finally:
-        scene.frame_set(cur, subframe=sub)
-    return out
+    """(n, 4, 4) basis-to-world maps at ``frames`` (one (1, 4, 4) when nothing above the
+    object moves), measured from Blender's evaluation; the current frame is restored."""
+    return targets.read_targets(bpy.context, scene or bpy.context.scene, [ob], np.atleast_1d(frames),
+                                progress)[ob].maps
 
 
 def world_to_location(ob, world: np.ndarray, parents: np.ndarray) -> np.ndarray:
     """Location channel values (n, 3) that put the object's origin at ``world`` (n, 3)
     under basis-to-world maps ``parents`` ((n or 1), 4, 4); delta location removed."""
-    lin = parents[:, :3, :3]
-    off = parents[:, :3, 3]
-    if np.abs(np.linalg.det(lin)).min() < 1e-12:
-        raise SplineMotionError(f"the parent of {ob.name} has zero scale: no location can place the object")
-    inv = np.linalg.inv(lin)
-    if len(inv) == 1:  # a parent that stands still: one matrix for every frame
-        local = (world - off[0]) @ inv[0].T
-    else:
-        local = np.einsum("nij,nj->ni", inv, world - off)
-    return local - np.array(ob.delta_location)
+    try:
+        return channels.location_from_world(world, parents, ob.delta_location)
+    except ValueError:
+        raise SplineMotionError(f"the parent of {ob.name} has zero scale: no location can place the object") from None
 
 
 def location_to_world(ob, location: np.ndarray, parents: np.ndarray) -> np.ndarray:
     """World positions (n, 3) of location channel values (n, 3) (delta location added)."""
-    loc = location + np.array(ob.delta_location)
-    return np.einsum("nij,nj->ni", parents[:, :3, :3], loc) + parents[:, :3, 3]
-
-
-def constraint_warning(ob) -> str | None:
-    active = [c.name for c in ob.constraints if c.enabled and c.influence > 0]
-    if active:
-        return (f"{ob.name} has constraints ({', '.join(active)}) that also move it; the baked keys are "
-                "right only without them")
-    return None
+    return channels.location_to_world(location, parents, ob.delta_location)
 
 
 # ------------------------------------------------------------------- progress
@@ -241,77 +192,30 @@ def active_object(context):
     return ob
 
 
-def scene_of(context):
-    scene = getattr(context, "scene", None) or bpy.context.scene
-    return scene
-
-
 # ------------------------------------------------------------------- rotations
-EULER_MODES = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
+EULER_MODES = channels.EULER_MODES
 
 
 def delta_rotation_quaternion(ob) -> np.ndarray:
-    """The object's delta rotation as a quaternion (4,) (Blender applies it before the
-    rotation channels: R_basis = R_delta @ R_channels)."""
-    from ..core.euler import from_euler
-
-    if ob.rotation_mode in EULER_MODES:
-        return from_euler(np.array(ob.delta_rotation_euler), ob.rotation_mode)
-    if ob.rotation_mode == "QUATERNION":
-        q = np.array(ob.delta_rotation_quaternion, dtype=float)
-        return q / np.linalg.norm(q)
-    return np.array([1.0, 0.0, 0.0, 0.0])
+    """The object's delta rotation as a quaternion (4,) (R_basis = R_delta @ R_channels)."""
+    return channels.delta_quaternion(ob.rotation_mode, ob.delta_rotation_euler, ob.delta_rotation_quaternion)
 
 
 def world_rotation_to_channels(ob, world_q: np.ndarray, parents: np.ndarray) -> np.ndarray:
-    """Quaternions (n, 4) (w, x, y, z) for the rotation channels that give the object
-    the world orientations ``world_q`` (n, 4) under basis-to-world maps ``parents``
-    ((n or 1), 4, 4). Refuses mirrored objects and parents that mirror, shear or scale
-    unevenly (no rotation can then align the object's axes with the path)."""
-    from ..core.quaternion import conjugate, from_matrix, multiply
-
-    lin = parents[:, :3, :3]
-    gram = np.einsum("nji,njk->nik", lin, lin)
-    scale2 = np.trace(gram, axis1=1, axis2=2) / 3.0
-    own = np.array(ob.scale) * np.array(ob.delta_scale)
-    if (own <= 0).any():
-        raise SplineMotionError(
-            f"{ob.name} has a negative or zero scale {tuple(round(float(v), 4) for v in own)}: its axes are mirrored, "
-            "so no rotation can point them along the path; use positive scale (rotate instead of mirroring)"
-        )
-    if np.linalg.det(lin).min() <= 0 or np.abs(gram / scale2[:, None, None] - np.eye(3)).max() > 1e-6:
-        raise SplineMotionError(
-            f"the parent of {ob.name} mirrors, shears or scales unevenly: its axes cannot follow the path exactly; "
-            "apply the parent's scale, or bake without orientation"
-        )
-    # rotation and uniform scale above the object: exact, in quaternions
-    q_parent = from_matrix(lin / np.sqrt(scale2)[:, None, None])
-    basis = multiply(conjugate(q_parent), world_q)
-    return multiply(conjugate(delta_rotation_quaternion(ob)), basis)
+    """Quaternions (n, 4) for the rotation channels that give the object the world
+    orientations ``world_q`` (n, 4) under basis-to-world maps ``parents``; refuses
+    mirrored objects and parents that mirror, shear or scale unevenly."""
+    return targets.Target(ob, parents).channel_quaternions(world_q)
 
 
 def rotation_channel_values(ob, quats: np.ndarray, reference=None) -> tuple[str, np.ndarray]:
-    """The object's own rotation channel and its values for quaternions (n, 4):
-    ("rotation_quaternion", (n, 4)) hemisphere-continuous, ("rotation_euler", (n, 3))
-    continuous Euler angles in the object's order, or ("rotation_axis_angle", (n, 4))
-    (angle, x, y, z) continuous. Continuity starts from ``reference`` (values of that
-    channel), by default the object's current value."""
-    from ..core.euler import to_euler_sequence
-    from ..core.quaternion import make_continuous, to_axis_angle
-
-    mode = ob.rotation_mode
-    if mode == "QUATERNION":
-        ref = np.array(ob.rotation_quaternion) if reference is None else np.asarray(reference, dtype=float)
-        return "rotation_quaternion", make_continuous(quats, reference=ref)
-    if mode in EULER_MODES:
-        ref = np.array(ob.rotation_euler) if reference is None else np.asarray(reference, dtype=float)
-        return "rotation_euler", to_euler_sequence(quats, mode, compat=ref)
-    ref = np.array(ob.rotation_axis_angle) if reference is None else np.asarray(reference, dtype=float)
-    q = make_continuous(quats)
-    axis, angle = to_axis_angle(q, continuous=True)
-    # the angle continues from the reference's turn count
-    angle = angle + 2 * np.pi * np.round((ref[0] - angle[0]) / (2 * np.pi)) if np.dot(axis[0], ref[1:]) >= 0 else angle
-    return "rotation_axis_angle", np.column_stack([angle, axis])
+    """The object's own rotation channel and its values for quaternions (n, 4),
+    continuous from ``reference`` (values of that channel), by default the value its
+    F-curves give at the current frame (the property's value where it has none)."""
+    path = targets.rotation_path(ob.rotation_mode)
+    if reference is None:
+        reference = np.array(getattr(ob, path), dtype=float)
+    return channels.rotation_values(quats, ob.rotation_mode, reference)
 
 
 # ------------------------------------------------------------------- sparse keys

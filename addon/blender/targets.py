@@ -1,0 +1,265 @@
+"""The target model: what a channel value does in the world, as Blender plays it.
+
+A target (an object) is read once into plain numbers:
+
+- ``maps``: per frame, the 4x4 map P(f) from its basis (location / rotation / scale,
+  deltas included) to world space, measured from Blender's own evaluation:
+  P(f) = matrix_world(f) @ inv(matrix_basis(f)). It contains everything above the
+  object's channels: the parent chain (objects, bones, vertices), the path transform of
+  a parent Curve with Path Animation, and constraints whose effect does not depend on
+  the object's own channels (Child Of, Follow Path, ...). Whether it does not is
+  *measured* (a probe with another basis at two frames); where it does, the target is
+  refused, naming the constraints. One ``frame_set`` pass serves every target.
+- ``time``: the NLA time of the action it writes into (tweak mode: action frame =
+  scale * scene frame + offset, measured with ``nla_tweak_strip_time_to_scene``).
+- ``start``: channel values at the start of the range from the F-curves (not from the
+  current frame), so that continuity (quaternion sign, Euler turns) does not depend on
+  where the user scrubbed.
+
+Channel values from world motion: ``addon.core.channels``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..core import channels as core_channels
+from . import anim
+from .errors import SplineMotionError
+
+PROBE_TOL = 1e-6  # relative: a map that changes more than this with the basis is refused
+_PROBE = np.array([[0.8, -0.36, 0.48, 0.37], [0.6, 0.48, -0.64, -0.21], [0.0, 0.8, 0.6, 0.29], [0, 0, 0, 1.0]])
+"""A basis change for the probe: a rotation (orthonormal 3x3) and a translation."""
+
+
+# ------------------------------------------------------------------- what moves
+def active_constraints(ob) -> list:
+    return [c for c in getattr(ob, "constraints", ()) if c.enabled and c.influence > 0]
+
+
+def is_animated(ob) -> bool:
+    """Animation, drivers, NLA or constraints on ``ob`` (or on its data)."""
+    for idb in (ob, getattr(ob, "data", None)):
+        ad = getattr(idb, "animation_data", None)
+        if ad is not None and (ad.action is not None or len(ad.drivers) or len(ad.nla_tracks)):
+            return True
+    return bool(active_constraints(ob))
+
+
+def is_static(ob) -> bool:
+    """True when the basis-to-world map of ``ob`` cannot change over time: no
+    constraints on it, and a chain of plain object parents none of which moves or is a
+    Curve with Path Animation."""
+    if active_constraints(ob):
+        return False
+    child, p = ob, ob.parent
+    while p is not None:
+        if child.parent_type != "OBJECT" or is_animated(p):
+            return False
+        if p.type == "CURVE" and p.data.use_path:
+            return False
+        child, p = p, p.parent
+    return True
+
+
+# ------------------------------------------------------------------- the model
+@dataclass
+class Target:
+    """One object, read once (see the module docstring). ``maps`` is (n, 4, 4) at
+    ``frames`` or (1, 4, 4) for every frame."""
+
+    ob: object
+    maps: np.ndarray
+    time_scale: float = 1.0
+    time_offset: float = 0.0
+    start: dict = field(default_factory=dict)
+
+    @property
+    def static(self) -> bool:
+        return len(self.maps) == 1
+
+    def action_frames(self, frames) -> np.ndarray:
+        """Action (F-curve) frames of scene frames."""
+        return self.time_scale * np.asarray(frames, dtype=float) + self.time_offset
+
+    @property
+    def delta_location(self) -> np.ndarray:
+        return np.array(self.ob.delta_location, dtype=float)
+
+    def location(self, world: np.ndarray) -> np.ndarray:
+        try:
+            return core_channels.location_from_world(world, self.maps, self.delta_location)
+        except ValueError as err:
+            raise SplineMotionError(f"{self.ob.name}: {err}") from None
+
+    def world(self, location: np.ndarray) -> np.ndarray:
+        return core_channels.location_to_world(location, self.maps, self.delta_location)
+
+    def channel_quaternions(self, world_q: np.ndarray) -> np.ndarray:
+        ob = self.ob
+        own = np.array(ob.scale) * np.array(ob.delta_scale)
+        if (own <= 0).any():
+            raise SplineMotionError(
+                f"{ob.name} has a negative or zero scale {tuple(round(float(v), 4) for v in own)}: its axes are "
+                "mirrored, so no rotation can point them along the path; use positive scale (rotate instead of "
+                "mirroring)"
+            )
+        dq = core_channels.delta_quaternion(ob.rotation_mode, ob.delta_rotation_euler, ob.delta_rotation_quaternion)
+        try:
+            return core_channels.rotation_from_world(world_q, self.maps, dq)
+        except ValueError:
+            raise SplineMotionError(
+                f"the parent of {ob.name} mirrors, shears or scales unevenly: its axes cannot follow the path "
+                "exactly; apply the parent's scale, or bake without orientation"
+            ) from None
+
+    def rotation_values(self, quats: np.ndarray) -> tuple[str, np.ndarray]:
+        """(data path, values) continuous from the F-curve value at the start of the range."""
+        path = rotation_path(self.ob.rotation_mode)
+        return core_channels.rotation_values(quats, self.ob.rotation_mode, self.start[path])
+
+
+def rotation_path(mode: str) -> str:
+    if mode == "QUATERNION":
+        return "rotation_quaternion"
+    return "rotation_euler" if mode in core_channels.EULER_MODES else "rotation_axis_angle"
+
+
+# ------------------------------------------------------------------- reading
+def start_values(ob, data_path: str, action_frame: float) -> np.ndarray:
+    """The channel's values at ``action_frame`` as its F-curves give them (the property's
+    value for components without an F-curve)."""
+    values = np.array(getattr(ob, data_path), dtype=float)
+    chans = anim.channels(ob)
+    if chans is not None:
+        for i in range(values.size):
+            fc = chans.find(data_path, i)
+            if fc is not None and not fc.mute:
+                values[i] = fc.evaluate(action_frame)
+    return values
+
+
+def nla_time(ob, f0: float, f1: float) -> tuple[float, float]:
+    """(scale, offset) with action frame = scale * scene frame + offset over f0..f1, or
+    SplineMotionError when the action the keys go into is not played as written there."""
+    ad = ob.animation_data
+    if ad is None:
+        return 1.0, 0.0
+    has_strips = any(len(t.strips) and not t.mute for t in ad.nla_tracks)
+    where = "the strip being tweaked" if ad.use_tweak_mode else "its active action"
+    if (ad.action_blend_type != "REPLACE" or abs(ad.action_influence - 1.0) > 1e-9) and (
+            has_strips or ad.action is not None):
+        raise SplineMotionError(
+            f"{ob.name}: {where} blends {ad.action_blend_type.title()} at influence {ad.action_influence:g}, so keys "
+            "written into it would not play as baked; set Blending to Replace and Influence to 1 (NLA editor, "
+            "sidebar), or bake into an action without blending"
+        )
+    if not ad.use_tweak_mode:
+        return 1.0, 0.0
+    frames = np.arange(np.floor(f0), np.ceil(f1) + 1.0)
+    mapped = np.array([ad.nla_tweak_strip_time_to_scene(float(f), invert=True) for f in frames])
+    scale = (mapped[-1] - mapped[0]) / (frames[-1] - frames[0])
+    offset = mapped[0] - scale * frames[0]
+    if not scale > 0 or np.abs(scale * frames + offset - mapped).max() > 1e-4:
+        raise SplineMotionError(
+            f"{ob.name} is in NLA tweak mode on a strip that does not cover frames {f0:g}..{f1:g} with one pass "
+            "of its action (it starts, ends, repeats or holds inside the range): bake a range inside one repeat "
+            "of the strip, or leave tweak mode"
+        )
+    return float(scale), float(offset)
+
+
+def _eval_maps(depsgraph, obs) -> np.ndarray:
+    """(len(obs), 4, 4) basis-to-world maps as evaluated now."""
+    out = np.empty((len(obs), 4, 4))
+    for k, ob in enumerate(obs):
+        ev = ob.evaluated_get(depsgraph)
+        basis = np.array(ev.matrix_basis)
+        try:
+            out[k] = np.array(ev.matrix_world) @ np.linalg.inv(basis)
+        except np.linalg.LinAlgError:
+            raise SplineMotionError(
+                f"{ob.name} has a zero scale on an axis: where its channels put it cannot be measured; give it a "
+                "scale other than 0"
+            ) from None
+    return out
+
+
+_CHANNELS = ("location", "rotation_euler", "rotation_quaternion", "rotation_axis_angle", "scale")
+
+
+def _probe(view_layer, depsgraph, ob, maps: np.ndarray) -> float:
+    """Change the basis, re-evaluate and return how far Blender's matrix_world is from
+    ``maps @ basis`` (relative); the channels are put back."""
+    saved = {name: tuple(getattr(ob, name)) for name in _CHANNELS}
+    try:
+        ob.matrix_basis = (np.array(ob.matrix_basis) @ _PROBE).tolist()  # rows, as mathutils gives them
+        view_layer.update()
+        ev = ob.evaluated_get(depsgraph)
+        want = maps @ np.array(ev.matrix_basis)
+        got = np.array(ev.matrix_world)
+        err = float(np.abs(want - got).max() / max(1.0, np.abs(want[:3, 3]).max()))
+    finally:
+        for name, value in saved.items():
+            setattr(ob, name, value)
+        view_layer.update()
+    return err
+
+
+def _refuse_constraints(ob) -> None:
+    names = [c.name for c in active_constraints(ob) if c.type not in {"CHILD_OF"}] or [
+        c.name for c in active_constraints(ob)]
+    listed = ", ".join(f"'{n}'" for n in names)
+    raise SplineMotionError(
+        f"{ob.name} has constraints ({listed}) whose effect depends on its own location or rotation, so keys "
+        "cannot make it follow the path exactly: mute them (the eye icon in the Constraints tab) and bake again"
+    )
+
+
+def read_targets(context, scene, objects, frames: np.ndarray, progress=None) -> dict:
+    """{object: Target} for ``objects`` over the scene ``frames`` (n,): one ``frame_set``
+    pass over the frames serves every object whose map moves; the current frame and
+    every channel are restored. NLA time and start values come from the F-curves."""
+    frames = np.asarray(frames, dtype=float)
+    f0, f1 = float(frames[0]), float(frames[-1])
+    view_layer = context.view_layer
+    view_layer.update()
+    depsgraph = context.evaluated_depsgraph_get()
+    moving = [ob for ob in objects if not is_static(ob)]
+    static = [ob for ob in objects if ob not in moving]
+    maps = {}
+    if static:
+        now = _eval_maps(depsgraph, static)
+        maps.update({ob: now[k][None] for k, ob in enumerate(static)})
+    if moving:
+        probed = [ob for ob in moving if active_constraints(ob)]
+        probe_at = {0, len(frames) - 1}
+        out = np.empty((len(moving), len(frames), 4, 4))
+        cur, sub = scene.frame_current, scene.frame_subframe
+        try:
+            for i, f in enumerate(frames):
+                whole = int(np.floor(f))
+                scene.frame_set(whole, subframe=float(f - whole))
+                out[:, i] = _eval_maps(depsgraph, moving)
+                if i in probe_at:
+                    for ob in probed:
+                        if _probe(view_layer, depsgraph, ob, out[moving.index(ob), i]) > PROBE_TOL:
+                            _refuse_constraints(ob)
+                if progress is not None and i % 64 == 0:
+                    progress(0.5 * i / len(frames))
+        finally:
+            scene.frame_set(cur, subframe=sub)
+        maps.update({ob: out[k] for k, ob in enumerate(moving)})
+    targets = {}
+    for ob in objects:
+        scale, offset = nla_time(ob, f0, f1)
+        a0 = scale * f0 + offset
+        start = {name: start_values(ob, name, a0) for name in _CHANNELS if name != "scale"}
+        targets[ob] = Target(ob, maps[ob], scale, offset, start)
+    return targets
+
+
+def read_target(context, scene, ob, frames: np.ndarray) -> Target:
+    return read_targets(context, scene, [ob], frames)[ob]
