@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import bpy
 import numpy as np
 
-from . import properties
+from . import anim, properties
 from .errors import SplineMotionError
 from .ops_common import (
     SplineMotionOperator,
@@ -27,7 +27,7 @@ from .ops_common import (
     scene_fps,
     selected_others,
 )
-from .targets import is_animated, is_static, read_targets, rotation_path
+from .targets import is_static, read_targets, rotation_path
 from .write import ChannelKeys, validate, write_channels
 
 ARC_TOL = 1e-10  # relative tolerance of the arc-length table
@@ -267,15 +267,26 @@ class Plan:
     warnings: list = field(default_factory=list)
 
 
+def _shape_animated(data) -> bool:
+    """Animation on the path's data other than Path Animation's evaluation time."""
+    ad = getattr(data, "animation_data", None)
+    if ad is None:
+        return False
+    if len(ad.drivers):
+        return True
+    chans = anim.channels(data) if ad.action is not None else None
+    return chans is not None and any(fc.data_path not in {"eval_time", "path_duration"} for fc in chans)
+
+
 def _path_warnings(path_ob) -> list[str]:
     what = []
-    if is_animated(path_ob) or not is_static(path_ob):
+    ad = path_ob.animation_data
+    if (ad is not None and (ad.action is not None or len(ad.drivers) or len(ad.nla_tracks))) or not is_static(path_ob):
         what.append("its object moves (animation, parents or constraints)")
-    data = path_ob.data
-    if getattr(data, "animation_data", None) is not None and (data.animation_data.action is not None
-                                                             or len(data.animation_data.drivers)):
+    if _shape_animated(path_ob.data):
         what.append("its curve data is animated")
-    if getattr(data, "shape_keys", None) is not None and data.shape_keys.animation_data is not None:
+    keys = getattr(path_ob.data, "shape_keys", None)
+    if keys is not None and keys.animation_data is not None:
         what.append("its shape keys are animated")
     if not what:
         return []

@@ -158,54 +158,69 @@ def nla_time(ob, f0: float, f1: float) -> tuple[float, float]:
         )
     if not ad.use_tweak_mode:
         return 1.0, 0.0
+    owned = [s for t in ad.nla_tracks for s in t.strips if s.action == ad.action]
+    strip = next((s for s in owned if s.active), owned[0] if len(owned) == 1 else None)
+    if strip is not None:
+        one_pass = strip.frame_start + (strip.action_frame_end - strip.action_frame_start) * strip.scale
+        inside = strip.frame_start - 1e-6 <= f0 and f1 <= min(one_pass, strip.frame_end) + 1e-6
+    if strip is None or not inside:
+        raise SplineMotionError(
+            f"{ob.name} is in NLA tweak mode on a strip that does not cover frames {f0:g}..{f1:g} with one pass "
+            "of its action (the range starts before it, or it repeats or holds inside the range): bake a range "
+            "inside one repeat of the strip, or leave tweak mode"
+        )
     frames = np.arange(np.floor(f0), np.ceil(f1) + 1.0)
     mapped = np.array([ad.nla_tweak_strip_time_to_scene(float(f), invert=True) for f in frames])
     scale = (mapped[-1] - mapped[0]) / (frames[-1] - frames[0])
     offset = mapped[0] - scale * frames[0]
     if not scale > 0 or np.abs(scale * frames + offset - mapped).max() > 1e-4:
         raise SplineMotionError(
-            f"{ob.name} is in NLA tweak mode on a strip that does not cover frames {f0:g}..{f1:g} with one pass "
-            "of its action (it starts, ends, repeats or holds inside the range): bake a range inside one repeat "
-            "of the strip, or leave tweak mode"
+            f"{ob.name} is in NLA tweak mode on a strip whose time mapping over frames {f0:g}..{f1:g} is not a "
+            "plain offset and scale; bake a range inside one repeat of the strip, or leave tweak mode"
         )
     return float(scale), float(offset)
 
 
-def _eval_maps(depsgraph, obs) -> np.ndarray:
-    """(len(obs), 4, 4) basis-to-world maps as evaluated now."""
-    out = np.empty((len(obs), 4, 4))
-    for k, ob in enumerate(obs):
-        ev = ob.evaluated_get(depsgraph)
-        basis = np.array(ev.matrix_basis)
-        try:
-            out[k] = np.array(ev.matrix_world) @ np.linalg.inv(basis)
-        except np.linalg.LinAlgError:
-            raise SplineMotionError(
-                f"{ob.name} has a zero scale on an axis: where its channels put it cannot be measured; give it a "
-                "scale other than 0"
-            ) from None
-    return out
-
-
 _CHANNELS = ("location", "rotation_euler", "rotation_quaternion", "rotation_axis_angle", "scale")
+_IDENTITY = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0), (1.0, 1.0, 1.0))
 
 
-def _probe(view_layer, depsgraph, ob, maps: np.ndarray) -> float:
-    """Change the basis, re-evaluate and return how far Blender's matrix_world is from
-    ``maps @ basis`` (relative); the channels are put back."""
-    saved = {name: tuple(getattr(ob, name)) for name in _CHANNELS}
+def _save(ob) -> tuple:
+    return tuple(tuple(getattr(ob, name)) for name in _CHANNELS)
+
+
+def _set(ob, values) -> None:
+    for name, value in zip(_CHANNELS, values):
+        setattr(ob, name, value)
+
+
+def _static_map(ob) -> np.ndarray:
+    """The map of an object whose parents stand still (``is_static``): exact, and
+    independent of the object's own channels."""
+    if ob.parent is None:
+        return np.eye(4)
+    return np.array(ob.parent.matrix_world) @ np.array(ob.matrix_parent_inverse)
+
+
+def _measured_map(ob, depsgraph) -> np.ndarray:
+    ev = ob.evaluated_get(depsgraph)
     try:
-        ob.matrix_basis = (np.array(ob.matrix_basis) @ _PROBE).tolist()  # rows, as mathutils gives them
-        view_layer.update()
-        ev = ob.evaluated_get(depsgraph)
-        want = maps @ np.array(ev.matrix_basis)
-        got = np.array(ev.matrix_world)
-        err = float(np.abs(want - got).max() / max(1.0, np.abs(want[:3, 3]).max()))
-    finally:
-        for name, value in saved.items():
-            setattr(ob, name, value)
-        view_layer.update()
-    return err
+        return np.array(ev.matrix_world) @ np.linalg.inv(np.array(ev.matrix_basis))
+    except np.linalg.LinAlgError:
+        raise SplineMotionError(
+            f"{ob.name} has a zero delta scale on an axis: where its channels put it cannot be measured; give it a "
+            "delta scale other than 0"
+        ) from None
+
+
+def _probe(view_layer, depsgraph, ob, pmap: np.ndarray) -> float:
+    """Give ``ob`` another basis, re-evaluate and return how far Blender's matrix_world
+    is from ``pmap @ basis`` (relative). The caller puts the channels back."""
+    ob.matrix_basis = _PROBE.tolist()  # rows, as mathutils gives them
+    view_layer.update()
+    ev = ob.evaluated_get(depsgraph)
+    want = pmap @ np.array(ev.matrix_basis)
+    return float(np.abs(want - np.array(ev.matrix_world)).max() / max(1.0, np.abs(want[:3, 3]).max()))
 
 
 def _refuse_constraints(ob) -> None:
@@ -218,39 +233,54 @@ def _refuse_constraints(ob) -> None:
     )
 
 
+def _measure_pass(context, scene, moving: list, frames: np.ndarray, progress=None) -> np.ndarray:
+    """(len(moving), n, 4, 4) maps over ``frames`` in one ``frame_set`` pass: at each
+    frame the targets' channels are set to identity and the scene re-evaluated, so a map
+    never depends on the channel values (a re-bake is bit-identical). Targets with
+    constraints are probed at the first and last frame. Channels and the current frame
+    are restored."""
+    view_layer = context.view_layer
+    depsgraph = context.evaluated_depsgraph_get()
+    probed = [k for k, ob in enumerate(moving) if active_constraints(ob)]
+    probe_at = {0, len(frames) - 1}
+    out = np.empty((len(moving), len(frames), 4, 4))
+    saved = [_save(ob) for ob in moving]
+    cur, sub = scene.frame_current, scene.frame_subframe
+    try:
+        for i, f in enumerate(frames):
+            whole = int(np.floor(f))
+            scene.frame_set(whole, subframe=float(f - whole))
+            for ob in moving:
+                _set(ob, _IDENTITY)
+            view_layer.update()
+            for k, ob in enumerate(moving):
+                out[k, i] = _measured_map(ob, depsgraph)
+            if i in probe_at:
+                for k in probed:
+                    err = _probe(view_layer, depsgraph, moving[k], out[k, i])
+                    _set(moving[k], _IDENTITY)
+                    if err > PROBE_TOL:
+                        _refuse_constraints(moving[k])
+            if progress is not None and i % 64 == 0:
+                progress(0.5 * i / len(frames))
+    finally:
+        for ob, values in zip(moving, saved):
+            _set(ob, values)
+        scene.frame_set(cur, subframe=sub)
+    return out
+
+
 def read_targets(context, scene, objects, frames: np.ndarray, progress=None) -> dict:
     """{object: Target} for ``objects`` over the scene ``frames`` (n,): one ``frame_set``
     pass over the frames serves every object whose map moves; the current frame and
     every channel are restored. NLA time and start values come from the F-curves."""
     frames = np.asarray(frames, dtype=float)
     f0, f1 = float(frames[0]), float(frames[-1])
-    view_layer = context.view_layer
-    view_layer.update()
-    depsgraph = context.evaluated_depsgraph_get()
+    context.view_layer.update()
     moving = [ob for ob in objects if not is_static(ob)]
-    static = [ob for ob in objects if ob not in moving]
-    maps = {}
-    if static:
-        now = _eval_maps(depsgraph, static)
-        maps.update({ob: now[k][None] for k, ob in enumerate(static)})
+    maps = {ob: _static_map(ob)[None] for ob in objects if ob not in moving}
     if moving:
-        probed = [ob for ob in moving if active_constraints(ob)]
-        probe_at = {0, len(frames) - 1}
-        out = np.empty((len(moving), len(frames), 4, 4))
-        cur, sub = scene.frame_current, scene.frame_subframe
-        try:
-            for i, f in enumerate(frames):
-                whole = int(np.floor(f))
-                scene.frame_set(whole, subframe=float(f - whole))
-                out[:, i] = _eval_maps(depsgraph, moving)
-                if i in probe_at:
-                    for ob in probed:
-                        if _probe(view_layer, depsgraph, ob, out[moving.index(ob), i]) > PROBE_TOL:
-                            _refuse_constraints(ob)
-                if progress is not None and i % 64 == 0:
-                    progress(0.5 * i / len(frames))
-        finally:
-            scene.frame_set(cur, subframe=sub)
+        out = _measure_pass(context, scene, moving, frames, progress)
         maps.update({ob: out[k] for k, ob in enumerate(moving)})
     targets = {}
     for ob in objects:
