@@ -27,7 +27,7 @@ from .ops_common import (
     scene_fps,
     selected_others,
 )
-from .targets import is_static, read_targets, rotation_path
+from .targets import is_animated, is_static, read_targets, rotation_path
 from .write import ChannelKeys, validate, write_channels
 
 ARC_TOL = 1e-10  # relative tolerance of the arc-length table
@@ -285,6 +285,9 @@ def _path_warnings(path_ob) -> list[str]:
         what.append("its object moves (animation, parents or constraints)")
     if _shape_animated(path_ob.data):
         what.append("its curve data is animated")
+    hooks = [m.object for m in path_ob.modifiers if m.type == "HOOK" and m.show_viewport and m.object is not None]
+    if any(is_animated(h) or not is_static(h) for h in hooks):
+        what.append("a Hook moves its points")
     keys = getattr(path_ob.data, "shape_keys", None)
     if keys is not None and keys.animation_data is not None:
         what.append("its shape keys are animated")

@@ -489,14 +489,18 @@ def read_path(ob, spline_index: int = 0, join: bool = False, depsgraph=None) -> 
             )
         indices = [spline_index % count]
     matrix = np.array(src.matrix_world, dtype=float)
+    hooks, mesh_only = _path_modifiers(ob, mods, matrix, depsgraph) if kind == "CURVE" else ([], False)
+    starts = _vertex_starts(src.data) if hooks else None
     parts = []
     for i in indices:
         spl, ti, ri = read(i)
+        for hook in hooks:
+            _apply_hook(spl, hook, starts[i])
         _to_world(spl, matrix)
         curve, tilt, radius = _build(spl, ti, ri)
         parts.append((spl, curve, tilt, radius, _samples(spl)))
-    if kind == "CURVE" and mods:
-        _check_modifiers(src, ob, mods, indices, parts, read, count, matrix)
+    if kind == "CURVE" and mods and not mesh_only and not (hooks and _has_volume(src.data)):
+        _check_modifiers(src, ob, mods, indices, parts, read, count, matrix, hooks)
     if len(parts) == 1:
         spl, curve, tilt, radius, samples = parts[0]
         path = Path(curve, tilt, radius, spl.cyclic, spl.source, spl.kind, samples)
@@ -556,12 +560,100 @@ def _join_scalar(chans, curves) -> PiecewiseBezier:
                            scalar=True)
 
 
-def _check_modifiers(src, ob, mods, indices, parts, read, count, matrix) -> None:
+# Modifiers that move a legacy Curve's control points (and so the path Follow Path
+# follows) rather than its mesh: Blender's ``curve_get_tessellate_point``.
+_ON_SPLINE = {"HOOK", "SOFT_BODY", "MESH_DEFORM"}
+_DEFORM_ONLY = {"ARMATURE", "CAST", "CURVE", "DISPLACE", "HOOK", "LAPLACIANDEFORM", "LATTICE", "MESH_DEFORM",
+                "SHRINKWRAP", "SIMPLE_DEFORM", "SMOOTH", "CORRECTIVE_SMOOTH", "LAPLACIANSMOOTH", "SURFACE_DEFORM",
+                "WARP", "WAVE", "SOFT_BODY"}
+
+
+@dataclass
+class _Hook:
+    matrix: np.ndarray  # (4, 4) object space -> object space
+    strength: float
+    indices: np.ndarray  # (k,) vertex indices (Bezier points count 3: left handle, point, right handle)
+
+
+def _path_modifiers(ob, mods, matrix: np.ndarray, depsgraph) -> tuple[list[_Hook], bool]:
+    """(hooks that move the control points, True when the other modifiers only build or
+    change the mesh made from the path). Refuses, naming it, a modifier whose effect on
+    the path cannot be read exactly."""
+    pre_end = 0
+    for k, m in enumerate(mods):
+        if m.type not in _DEFORM_ONLY:
+            break
+        if m.type in _ON_SPLINE or getattr(m, "use_apply_on_spline", False):
+            pre_end = k + 1
+    hooks = []
+    dg = depsgraph or bpy.context.evaluated_depsgraph_get()
+    for m in mods[:pre_end]:
+        falloff = m.type == "HOOK" and m.falloff_type != "NONE" and m.falloff_radius > 0  # Blender: radius 0 = none
+        if m.type != "HOOK" or falloff or m.vertex_group or m.object is None:
+            why = ("only a Hook without falloff (or radius 0) and no vertex group can be read exactly"
+                   if m.type == "HOOK"
+                   else "its effect on the control points cannot be read from Python")
+            raise SplineMotionError(
+                f"the modifier '{m.name}' ({m.type.replace('_', ' ').title()}) on '{ob.name}' moves the path's "
+                f"control points and {why}: apply it, or disable it in the viewport"
+            )
+        target = m.object.evaluated_get(dg)
+        world = np.array(target.matrix_world, dtype=float)
+        if m.subtarget and target.pose is not None and m.subtarget in target.pose.bones:
+            world = world @ np.array(target.pose.bones[m.subtarget].matrix, dtype=float)
+        hooks.append(_Hook(np.linalg.inv(matrix) @ world @ np.array(m.matrix_inverse, dtype=float),
+                           float(m.strength), np.array(m.vertex_indices, dtype=int)))
+    rest = mods[pre_end:]
+    deforming = [m for m in rest if m.type in _DEFORM_ONLY]
+    built = next((m for m in rest if m.type not in _DEFORM_ONLY), None)
+    if deforming and (built is None or rest.index(deforming[0]) < rest.index(built)):
+        m = deforming[0]
+        raise SplineMotionError(
+            f"the modifier '{m.name}' ({m.type.replace('_', ' ').title()}) on '{ob.name}' bends the curve you see "
+            "but not the path that Follow Path and this bake follow: apply it, or disable it in the viewport"
+        )
+    mesh_only = built is not None and not deforming
+    return hooks, mesh_only
+
+
+def _vertex_starts(data) -> list[int]:
+    """First vertex index of each spline as Blender's deform modifiers count them."""
+    sizes = [3 * len(sp.bezier_points) if sp.type == "BEZIER" else len(sp.points) for sp in data.splines]
+    return [int(v) for v in np.concatenate([[0], np.cumsum(sizes)])[:-1]]
+
+
+def _apply_hook(spl: _Spline, hook: _Hook, start: int) -> None:
+    """Move the spline's points (and handles) as the Hook does: p + s (M p - p)."""
+    lin, off = hook.matrix[:3, :3], hook.matrix[:3, 3]
+    if spl.left is not None:
+        arrays = [spl.left, spl.points, spl.right]
+        width = 3
+    else:
+        arrays, width = [spl.points], 1
+    n = len(spl.points)
+    for j, arr in enumerate(arrays):
+        local = hook.indices - start - j
+        rows = local[(local >= 0) & (local < width * n) & (local % width == 0)] // width
+        arr[rows] += hook.strength * (arr[rows] @ lin.T + off - arr[rows])
+
+
+def _has_volume(data) -> bool:
+    return bool(data.bevel_depth or data.extrude or data.bevel_object is not None)
+
+
+def _check_modifiers(src, ob, mods, indices, parts, read, count, matrix, hooks=()) -> None:
     """A legacy Curve's modified splines are not exposed to Python: make sure the
-    modifiers leave the read splines as they are (compare with the evaluated mesh)."""
+    splines as read (hooks applied) are what Blender tessellates (compare with the
+    evaluated mesh)."""
     counts = []
+    starts = _vertex_starts(src.data) if hooks else None
     for i in range(count):
-        spl = read(i)[0] if i not in indices else parts[indices.index(i)][0]
+        if i in indices:
+            spl = parts[indices.index(i)][0]
+        else:
+            spl = read(i)[0]
+            for hook in hooks:
+                _apply_hook(spl, hook, starts[i])
         counts.append(_samples(spl).size)
     ok = True
     try:

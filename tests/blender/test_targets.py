@@ -344,3 +344,72 @@ def test_far_from_the_origin_warns_with_figures(scene):
     warnings.clear()
     run_bake(bpy.context, scene, [mover], near, _opts(), warn=warnings.append)
     assert not warnings
+
+
+# ------------------------------------------------------------------ defect 6: modifiers on the path
+def bezier_curve_path(scene):
+    """Add > Curve > Bezier (two points with handles), at the origin."""
+    bpy.ops.curve.primitive_bezier_curve_add()
+    return bpy.context.object
+
+
+def polyline_open(points, left, right) -> np.ndarray:
+    u = np.linspace(0.0, 1.0, N_POLY)[:, None]
+    bern = np.hstack([(1 - u) ** 3, 3 * u * (1 - u) ** 2, 3 * u**2 * (1 - u), u**3])
+    segs = [bern @ np.array([points[k], right[k], left[k + 1], points[k + 1]]) for k in range(len(points) - 1)]
+    return np.concatenate(segs)
+
+
+@pytest.mark.parametrize("strength", [1.0, 0.5])
+def test_hooked_path_is_read_as_the_hook_moves_it(scene, strength):
+    path = bezier_curve_path(scene)
+    bps = path.data.splines[0].bezier_points
+    pts = np.array([tuple(b.co) for b in bps])
+    left = np.array([tuple(b.handle_left) for b in bps])
+    right = np.array([tuple(b.handle_right) for b in bps])
+    hook = empty("Hook")
+    mod = path.modifiers.new("Hook", "HOOK")
+    mod.object = hook  # hooked where it stands (the modifier's inverse matrix), then moved up by 3
+    mod.strength = strength
+    mod.vertex_indices_set([0, 1, 2])  # the first point with both its handles
+    bpy.context.view_layer.update()
+    hook.location = (0.0, 0.0, 3.0)
+    lift = np.array([0.0, 0.0, 3.0 * strength])
+    pts[0] += lift
+    left[0] += lift
+    right[0] += lift
+    mover = empty("Mover")
+    assert bake([mover], path) == {"FINISHED"}
+    poly = polyline_open(pts, left, right)
+    err = off_path(played(scene, mover, range(1, 62, 5)), poly)
+    print(f"\nHook strength {strength}: off the hooked path {err:.3g}")
+    assert err < 1e-5 * length(poly)
+
+
+def test_road_with_bevel_and_edge_split_follows_its_centre_line(scene):
+    path = circle(scene)
+    path.data.bevel_depth = 0.3
+    path.modifiers.new("EdgeSplit", "EDGE_SPLIT")
+    poly = polyline(path)
+    mover = empty("Mover")
+    assert bake([mover], path) == {"FINISHED"}
+    assert off_path(played(scene, mover, range(1, 62, 5)), poly) < 1e-5 * length(poly)
+
+
+@pytest.mark.parametrize("kind, setup, name", [
+    ("HOOK", lambda m, h: (setattr(m, "object", h), setattr(m, "falloff_radius", 0.5)), "Grab"),
+    ("LATTICE", lambda m, h: None, "Grab"),
+])
+def test_unreadable_path_modifier_is_refused_naming_it(scene, kind, setup, name):
+    path = bezier_curve_path(scene)
+    hook = empty("Hook", location=(0.0, 0.0, 3.0))
+    mod = path.modifiers.new(name, kind)
+    setup(mod, hook)
+    if kind == "HOOK":
+        mod.vertex_indices_set([0, 1, 2])
+    mover = empty("Mover")
+    select([mover, path], path)
+    before = scene_fingerprint()
+    with pytest.raises(RuntimeError, match=f"'{name}'"):
+        bpy.ops.spline_motion.bake_along_curve()
+    assert scene_fingerprint() == before
