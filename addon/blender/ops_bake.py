@@ -28,7 +28,7 @@ from .ops_common import (
     selected_others,
 )
 from .targets import is_animated, is_static, read_targets, rotation_path
-from .write import ChannelKeys, validate, write_channels
+from .write import ChannelKeys, restore, snapshot, validate, write_channels
 
 ARC_TOL = 1e-10  # relative tolerance of the arc-length table
 FD_STEP = 1e-3  # frames: central differences of rotation slopes for sparse keys
@@ -265,6 +265,7 @@ class Plan:
     ranges: dict
     notes: list
     warnings: list = field(default_factory=list)
+    checks: tuple = ()  # (frames (k,), world positions (k, 3), world rotations (k, 4) or None) to verify
 
 
 def _shape_animated(data) -> bool:
@@ -336,20 +337,94 @@ def plan_bake(context, scene, objects, path_ob, opts, report_progress=None) -> P
             warnings.append(warning)
         if report_progress is not None:
             report_progress(0.5 + 0.3 * (i + 1) / len(objects))
-    return Plan(motion, keys, ranges, notes, warnings)
+    if sparse:
+        check = np.unique(np.round(np.linspace(motion.f0, motion.f1, CHECKS)))
+        checks = (check, motion.position(check), motion.orientation(check))
+    else:
+        idx = _check_frames(frames)
+        checks = (frames[idx], world[idx], None if rot is None else rot[idx])
+    return Plan(motion, keys, ranges, notes, warnings, checks)
 
 
-def apply_plan(plan: Plan, opts) -> int:
-    """Write every object's keys; returns the number of keys written."""
+CHECKS = 5  # frames at which what Blender plays is compared with the plan after writing
+
+
+def _check_frames(frames: np.ndarray) -> np.ndarray:
+    """Indices of the first, last and a few inner frames."""
+    return np.unique(np.round(np.linspace(0, len(frames) - 1, CHECKS)).astype(int))
+
+
+def _played(scene, objects, frames) -> tuple[np.ndarray, np.ndarray]:
+    """World positions (m, k, 3) and unit rotation matrices (m, k, 3, 3) of ``objects``
+    as Blender plays them at ``frames`` (k,); the current frame is restored."""
+    pos = np.empty((len(objects), len(frames), 3))
+    rot = np.empty((len(objects), len(frames), 3, 3))
+    cur, sub = scene.frame_current, scene.frame_subframe
+    try:
+        for i, f in enumerate(frames):
+            scene.frame_set(int(f))
+            for k, ob in enumerate(objects):
+                m = np.array(ob.matrix_world)
+                pos[k, i] = m[:3, 3]
+                rot[k, i] = m[:3, :3] / np.maximum(np.linalg.norm(m[:3, :3], axis=0), 1e-300)
+    finally:
+        scene.frame_set(cur, subframe=sub)
+    return pos, rot
+
+
+def _verify(scene, plan: Plan, opts) -> str | None:
+    """Why what Blender plays after writing differs from the plan, or None."""
+    from ..core.quaternion import from_matrix
+
+    frames, world, quats = plan.checks
+    objects = list(plan.keys)
+    pos, rot = _played(scene, objects, frames)
+    sparse = opts.key_mode == "SPARSE"
+    tol = max(1e-5 * plan.motion.length, 8 * float(np.spacing(np.float32(np.abs(world).max()))))
+    tol += opts.tolerance_location if sparse else 0.0
+    rtol = 1e-4 + (opts.tolerance_rotation if sparse else 0.0)
+    for k, ob in enumerate(objects):
+        err = np.linalg.norm(pos[k] - world, axis=1)
+        if err.max() > tol:
+            i = int(err.argmax())
+            return (f"{ob.name} plays {err[i]:.3g} away from the path at frame {frames[i]:g} (more than {tol:.3g})")
+        if quats is not None:
+            q = from_matrix(rot[k])
+            angle = 2 * np.arccos(np.clip(np.abs((q * quats).sum(-1)), 0.0, 1.0))
+            if angle.max() > rtol:
+                i = int(angle.argmax())
+                return (f"{ob.name} plays turned {np.degrees(angle[i]):.3g} degrees from the path's orientation at "
+                        f"frame {frames[i]:g}")
+    return None
+
+
+def apply_plan(plan: Plan, opts, scene=None) -> int:
+    """Write every object's keys, then (with ``scene``) measure what Blender plays at a
+    few frames; when it is not the plan, put every channel back and refuse. Returns
+    the number of keys written."""
     total = 0
     try:
         for ob, keys in plan.keys.items():  # validate all before writing any
             validate(ob, keys, plan.ranges[ob])
     except ValueError as err:
         raise SplineMotionError(str(err)) from None
-    for ob, keys in plan.keys.items():
-        res = write_channels(ob, keys, frame_range=plan.ranges[ob], new_action=opts.new_action)
-        total += res.keys_written
+    snaps = [snapshot(ob, keys) for ob, keys in plan.keys.items()]
+    try:
+        for ob, keys in plan.keys.items():
+            res = write_channels(ob, keys, frame_range=plan.ranges[ob], new_action=opts.new_action)
+            total += res.keys_written
+        why = _verify(scene, plan, opts) if scene is not None else None
+    except BaseException:
+        for snap in reversed(snaps):
+            restore(snap)
+        raise
+    if why is not None:
+        for snap in reversed(snaps):
+            restore(snap)
+        raise SplineMotionError(
+            f"after writing the keys, {why}: something else moves it (drivers, constraints, NLA strips above its "
+            "action, or modifiers of its F-curves); nothing was changed"
+        )
     return total
 
 
@@ -359,7 +434,7 @@ def run_bake(context, scene, objects, path_ob, opts, report_progress=None, warn=
     go to ``warn(text)`` (the operator's WARNING reports), or into the report after
     "WARNING:" when no ``warn`` is given."""
     plan = plan_bake(context, scene, objects, path_ob, opts, report_progress)
-    total = apply_plan(plan, opts)
+    total = apply_plan(plan, opts, scene)
     m = plan.motion
     per_frame = getattr(m.profile, "cruise_speed", getattr(m.profile, "speed_value", None))
     names = ", ".join(ob.name for ob in plan.keys)

@@ -321,3 +321,65 @@ def write_channels(
         result.channels.append(f"{ck.data_path}[{ck.index}]")
     id_data.update_tag()
     return result
+
+
+# ------------------------------------------------------------------- undo of one write
+@dataclass
+class Snapshot:
+    """What ``write_channels`` may change on one ID, to put it back (``restore``)."""
+
+    id_data: object
+    had_anim: bool
+    action: object
+    slot_identifier: str | None
+    fake_user: bool
+    keys: dict  # (data_path, index) -> _read_keys data, or None when the channel did not exist
+    values: dict = field(default_factory=dict)  # data_path -> the property's value
+
+
+def snapshot(id_data, keys: list[ChannelKeys]) -> Snapshot:
+    ad = id_data.animation_data
+    action = ad.action if ad is not None else None
+    slot = ad.action_slot if anim.LAYERED and ad is not None and action is not None else None
+    chans = anim.channels(id_data) if action is not None else None
+    saved = {}
+    for ck in keys:
+        fc = chans.find(ck.data_path, ck.index) if chans is not None else None
+        saved[(ck.data_path, ck.index)] = _read_keys(fc) if fc is not None else None
+    values = {ck.data_path: tuple(getattr(id_data, ck.data_path)) for ck in keys}
+    return Snapshot(id_data, ad is not None, action, slot.identifier if slot is not None else None,
+                    bool(action.use_fake_user) if action is not None else False, saved, values)
+
+
+def restore(snap: Snapshot) -> None:
+    """Put back the animation of ``snap.id_data`` as it was when the snapshot was taken
+    (an action made by the write is removed)."""
+    id_data = snap.id_data
+    ad = id_data.animation_data
+    made = ad.action if ad is not None and ad.action is not snap.action else None
+    if not snap.had_anim:
+        id_data.animation_data_clear()
+    elif made is not None or snap.action is None:
+        ad.action = snap.action
+        if snap.action is not None:
+            snap.action.use_fake_user = snap.fake_user
+            if snap.slot_identifier is not None:
+                ad.action_slot = next(s for s in snap.action.slots if s.identifier == snap.slot_identifier)
+    else:
+        chans = anim.channels(id_data)
+        for (path, index), data in snap.keys.items():
+            fc = chans.find(path, index)
+            if data is None:
+                if fc is not None:
+                    chans.remove(fc)
+            else:
+                n = len(data["co"])
+                _write_keys(fc, data, n, np.ones(n, dtype=bool))
+        if anim.LAYERED and snap.slot_identifier is None and ad.action_slot is not None:
+            slot = ad.action_slot
+            ad.action_slot = None
+            snap.action.slots.remove(slot)
+    if made is not None and made.users == 0:
+        bpy.data.actions.remove(made)
+    for path, value in snap.values.items():
+        setattr(id_data, path, value)

@@ -14,7 +14,7 @@ import pytest
 
 import addon
 from addon.blender import anim
-from addon.blender.ops_bake import run_bake
+from addon.blender.ops_bake import CHECKS, run_bake
 from tests.blender.scene_state import _fcurve_bytes, scene_fingerprint
 
 FRAMES = (1, 61)
@@ -307,7 +307,7 @@ def test_objects_under_one_animated_rig_share_one_pass(scene):
         bpy.app.handlers.frame_change_post.remove(count)
     n = FRAMES[1] - FRAMES[0] + 1
     print(f"\n4 wagons, {n} frames: {len(calls)} frame changes")
-    assert len(calls) <= n + 2
+    assert len(calls) <= n + 2 + CHECKS + 1  # one measuring pass, the check after writing, the restores
     poly = polyline(path)
     for w in wagons:
         assert off_path(played(scene, w, range(1, 62, 10)), poly) < 1e-5 * length(poly)
@@ -412,4 +412,26 @@ def test_unreadable_path_modifier_is_refused_naming_it(scene, kind, setup, name)
     before = scene_fingerprint()
     with pytest.raises(RuntimeError, match=f"'{name}'"):
         bpy.ops.spline_motion.bake_along_curve()
+    assert scene_fingerprint() == before
+
+
+# ------------------------------------------------------------------ the check after writing
+@pytest.mark.parametrize("keyed, new_action", [(False, False), (True, False), (True, True)])
+def test_what_blender_plays_is_checked_and_a_miss_is_put_back(scene, keyed, new_action):
+    """A Limit Location that the probe (small channel values) does not reach, but the
+    path does: the check after writing finds the object off the path, puts every key
+    back and refuses."""
+    path = circle(scene)
+    mover = empty("Mover")
+    if keyed:
+        mover.keyframe_insert("location", frame=1)
+        mover.location = (0.2, 0.1, 0.0)
+        mover.keyframe_insert("location", frame=30)
+        scene.frame_set(1)  # no unkeyed edit pending: the values are what the keys give
+    con = mover.constraints.new("LIMIT_LOCATION")
+    con.use_max_x, con.max_x = True, 1.0
+    select([mover, path], path)
+    before = scene_fingerprint()
+    with pytest.raises(RuntimeError, match="away from the path"):
+        bpy.ops.spline_motion.bake_along_curve(new_action=new_action)
     assert scene_fingerprint() == before
