@@ -28,7 +28,7 @@ from .ops_common import (
     selected_others,
 )
 from .targets import is_animated, is_static, read_targets, rotation_path
-from .write import ChannelKeys, restore, snapshot, validate, write_channels
+from .write import ChannelKeys, discard, restore, snapshot, validate, write_channels
 
 ARC_TOL = 1e-10  # relative tolerance of the arc-length table
 FD_STEP = 1e-3  # frames: central differences of rotation slopes for sparse keys
@@ -408,7 +408,7 @@ def apply_plan(plan: Plan, opts, scene=None) -> int:
             validate(ob, keys, plan.ranges[ob])
     except ValueError as err:
         raise SplineMotionError(str(err)) from None
-    snaps = [snapshot(ob, keys) for ob, keys in plan.keys.items()]
+    snaps = [snapshot(ob, keys, opts.new_action) for ob, keys in plan.keys.items()]
     try:
         for ob, keys in plan.keys.items():
             res = write_channels(ob, keys, frame_range=plan.ranges[ob], new_action=opts.new_action)
@@ -425,6 +425,8 @@ def apply_plan(plan: Plan, opts, scene=None) -> int:
             f"after writing the keys, {why}: something else moves it (drivers, constraints, NLA strips above its "
             "action, or modifiers of its F-curves); nothing was changed"
         )
+    for snap in snaps:
+        discard(snap)
     return total
 
 

@@ -326,29 +326,47 @@ def write_channels(
 # ------------------------------------------------------------------- undo of one write
 @dataclass
 class Snapshot:
-    """What ``write_channels`` may change on one ID, to put it back (``restore``)."""
+    """What ``write_channels`` may change on one ID, to put it back (``restore``). The
+    keys are kept in a copy of the action (one C-level copy, no per-key reads);
+    ``discard`` drops it when the write stays."""
 
     id_data: object
     had_anim: bool
     action: object
     slot_identifier: str | None
     fake_user: bool
-    keys: dict  # (data_path, index) -> _read_keys data, or None when the channel did not exist
-    values: dict = field(default_factory=dict)  # data_path -> the property's value
+    existed: dict  # (data_path, index) -> whether the channel had an F-curve
+    values: dict  # data_path -> the property's value
+    backup: object = None  # a copy of the action (writing into it), or None
 
 
-def snapshot(id_data, keys: list[ChannelKeys]) -> Snapshot:
+def snapshot(id_data, keys: list[ChannelKeys], new_action: bool = False) -> Snapshot:
     ad = id_data.animation_data
     action = ad.action if ad is not None else None
     slot = ad.action_slot if anim.LAYERED and ad is not None and action is not None else None
     chans = anim.channels(id_data) if action is not None else None
-    saved = {}
-    for ck in keys:
-        fc = chans.find(ck.data_path, ck.index) if chans is not None else None
-        saved[(ck.data_path, ck.index)] = _read_keys(fc) if fc is not None else None
+    existed = {(ck.data_path, ck.index): chans is not None and chans.find(ck.data_path, ck.index) is not None
+               for ck in keys}
     values = {ck.data_path: tuple(getattr(id_data, ck.data_path)) for ck in keys}
+    backup = action.copy() if action is not None and not new_action and any(existed.values()) else None
+    if backup is not None:
+        backup.use_fake_user = False
     return Snapshot(id_data, ad is not None, action, slot.identifier if slot is not None else None,
-                    bool(action.use_fake_user) if action is not None else False, saved, values)
+                    bool(action.use_fake_user) if action is not None else False, existed, values, backup)
+
+
+def discard(snap: Snapshot) -> None:
+    if snap.backup is not None:
+        bpy.data.actions.remove(snap.backup)
+        snap.backup = None
+
+
+def _backup_channels(snap: Snapshot):
+    if not anim.LAYERED:
+        return anim.Channels(snap.backup, snap.backup.fcurves, snap.backup)
+    slot = next(s for s in snap.backup.slots if s.identifier == snap.slot_identifier)
+    bag = anim._channelbag(snap.backup, slot, create=False)
+    return anim.Channels(snap.backup, bag.fcurves, bag)
 
 
 def restore(snap: Snapshot) -> None:
@@ -367,18 +385,21 @@ def restore(snap: Snapshot) -> None:
                 ad.action_slot = next(s for s in snap.action.slots if s.identifier == snap.slot_identifier)
     else:
         chans = anim.channels(id_data)
-        for (path, index), data in snap.keys.items():
+        saved = _backup_channels(snap) if snap.backup is not None else None
+        for (path, index), existed in snap.existed.items():
             fc = chans.find(path, index)
-            if data is None:
+            if not existed:
                 if fc is not None:
                     chans.remove(fc)
             else:
+                data = _read_keys(saved.find(path, index))
                 n = len(data["co"])
                 _write_keys(fc, data, n, np.ones(n, dtype=bool))
         if anim.LAYERED and snap.slot_identifier is None and ad.action_slot is not None:
             slot = ad.action_slot
             ad.action_slot = None
             snap.action.slots.remove(slot)
+    discard(snap)
     if made is not None and made.users == 0:
         bpy.data.actions.remove(made)
     for path, value in snap.values.items():
