@@ -111,6 +111,13 @@ def _timing(opts, length: float, fps: float, f0: int, f1: int, cyclic: bool):
         cruise = float(opts.speed) / fps
         frames_total = travel / cruise + 0.5 * (ease_in + ease_out)
     if loop and opts.timing != "RANGE" and frames_total < span:
+        if frames_total <= 0.5 * (ease_in + ease_out) + 1e-9:
+            lap = f"the Duration ({opts.duration:g} s, {frames_total:.6g} frames)" if opts.timing == "DURATION" else (
+                f"one lap at this Speed ({frames_total:.6g} frames)")
+            raise SplineMotionError(
+                f"with Loop, {lap} must last longer than half of ease in + ease out "
+                f"({0.5 * (ease_in + ease_out):g} frames): lengthen the Duration (or lower the Speed), or shorten "
+                "the eases")
         # keep the cruise speed and go round until the end of the range
         cruise = travel / (frames_total - 0.5 * (ease_in + ease_out))
         frames_total = span

@@ -268,21 +268,37 @@ def _write_channel(fc, ck: ChannelKeys, lo: float, hi: float, enums: dict) -> in
     return n_old - nb - na
 
 
+MADE_BY = "spline_motion_new_action"
+"""Custom property marking an action that a New Action bake made (a re-bake reuses it)."""
+
+
+def reuses_action(action) -> bool:
+    """True when New Action bakes into ``action`` itself (one it made, used only here)."""
+    return action is not None and bool(action.get(MADE_BY)) and action.users == 1
+
+
 def copy_action(id_data, name: str | None = None):
     """Give ``id_data`` a copy of its action (or a new one) and return its Channels.
 
     The original action is left as it was (a fake user is set so that saving the file
-    keeps it); the copy keeps every other channel, so only the baked ones differ.
+    keeps it); the copy keeps every other channel, so only the baked ones differ. When
+    the current action is one a New Action bake made (and only this ID uses it), it is
+    reused: three bakes in a row leave one new action, not a chain of copies.
     """
     ad = id_data.animation_data
     old = ad.action if ad is not None else None
     name = name or f"{id_data.name}_SplineMotion"
     if old is None:
-        return anim.new_action(id_data, name)
+        chans = anim.new_action(id_data, name)
+        chans.action[MADE_BY] = True
+        return chans
+    if reuses_action(old):  # the action the last New Action bake made: bake into it again
+        return anim.channels(id_data, create=True)
     ident = ad.action_slot.identifier if anim.LAYERED and ad.action_slot is not None else None
     old.use_fake_user = True
     new = old.copy()
     new.name = name
+    new[MADE_BY] = True
     ad.action = new
     if anim.LAYERED and ident is not None:
         slot = next((s for s in new.slots if s.identifier == ident), None)
@@ -348,7 +364,8 @@ def snapshot(id_data, keys: list[ChannelKeys], new_action: bool = False) -> Snap
     existed = {(ck.data_path, ck.index): chans is not None and chans.find(ck.data_path, ck.index) is not None
                for ck in keys}
     values = {ck.data_path: tuple(getattr(id_data, ck.data_path)) for ck in keys}
-    backup = action.copy() if action is not None and not new_action and any(existed.values()) else None
+    in_place = action is not None and (not new_action or reuses_action(action))
+    backup = action.copy() if in_place and any(existed.values()) else None
     if backup is not None:
         backup.use_fake_user = False
     return Snapshot(id_data, ad is not None, action, slot.identifier if slot is not None else None,

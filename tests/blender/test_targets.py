@@ -435,3 +435,31 @@ def test_what_blender_plays_is_checked_and_a_miss_is_put_back(scene, keyed, new_
     with pytest.raises(RuntimeError, match="away from the path"):
         bpy.ops.spline_motion.bake_along_curve(new_action=new_action)
     assert scene_fingerprint() == before
+
+
+# ------------------------------------------------------------------ issue 12, items 10 and 12
+def test_new_action_rebakes_reuse_the_action_they_made(scene):
+    path = circle(scene)
+    mover = empty("Mover")
+    mover.keyframe_insert("scale", frame=1)
+    original = mover.animation_data.action
+    for speed in (2.0, 3.0, 4.0):
+        assert bake([mover], path, new_action=True, timing="SPEED", speed=speed) == {"FINISHED"}
+    made = mover.animation_data.action
+    assert made is not original
+    assert sorted(a.name for a in bpy.data.actions) == sorted([original.name, made.name])
+    assert original.use_fake_user and original.users == 1  # the fake user keeps it
+    assert anim.channels(mover).find("scale", 0) is not None  # the copy kept the other channels
+    poly = polyline(path)
+    assert off_path(played(scene, mover, range(1, 62, 10)), poly) < 1e-5 * length(poly)
+
+
+def test_loop_with_a_duration_shorter_than_the_eases_says_what_to_change(scene):
+    path = circle(scene)
+    mover = empty("Mover")
+    select([mover, path], path)
+    before = scene_fingerprint()
+    with pytest.raises(RuntimeError, match="lengthen the Duration") as err:
+        bpy.ops.spline_motion.bake_along_curve(loop=True, timing="DURATION", duration=0.5, ease_in=20, ease_out=20)
+    assert "positive finite" not in str(err.value)
+    assert scene_fingerprint() == before
