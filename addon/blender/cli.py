@@ -127,6 +127,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ease-in", type=float, default=0.0, metavar="FRAMES", help="frames accelerating from rest")
     p.add_argument("--ease-out", type=float, default=0.0, metavar="FRAMES", help="frames slowing to rest")
     p.add_argument("--offset", type=float, default=0.0, metavar="DIST", help="start this far along the path")
+    p.add_argument("--spacing", type=float, default=0.0, metavar="DIST",
+                   help="keep the objects this far apart along the path, the one furthest along leading (0: together)")
     p.add_argument("--reverse", action="store_true", help="travel from the end of the path to its start")
     p.add_argument("--loop", action="store_true", help="go round again on a cyclic path")
     p.add_argument("--orientation", choices=["none", "follow", "bank"], default="none",
@@ -286,6 +288,7 @@ def _cmd_bake(args) -> str:
         elif args.speed is not None:
             opts.timing, opts.speed = "SPEED", args.speed
         opts.ease_in, opts.ease_out, opts.start_offset = args.ease_in, args.ease_out, args.offset
+        opts.spacing = args.spacing
         opts.reverse, opts.loop, opts.spline_index, opts.join_splines = args.reverse, args.loop, args.spline, args.join
         opts.orientation = {"none": "NONE", "follow": "FOLLOW", "bank": "BANK"}[args.orientation]
         opts.forward_axis, opts.up_axis = AXIS_ARGS[args.forward], AXIS_ARGS[args.up]

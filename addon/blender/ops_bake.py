@@ -53,16 +53,27 @@ class PathMotion:
     opts: object
     frames_fn: object = None
     notes: list = field(default_factory=list)
+    lag: float = 0.0  # distance behind the profile (a follower with Spacing)
 
     @property
     def length(self) -> float:
         return float(self.table.length)
 
+    def _travelled(self, frames) -> np.ndarray:
+        return self.profile.distance(np.asarray(frames, dtype=float)) - self.lag
+
     def distances(self, frames) -> np.ndarray:
         from ..core.speed_profiles import path_distance
 
-        d = self.profile.distance(np.asarray(frames, dtype=float))
+        d = self._travelled(frames)
         return path_distance(d, self.length, self.opts.start_offset, self.opts.reverse, self.wrap, clamp=True)
+
+    def _moving(self, frames) -> np.ndarray:
+        """1 where the motion is on the path, 0 where it holds at an end of an open path."""
+        if self.wrap:
+            return np.ones(np.shape(frames))
+        s = self.opts.start_offset + self._travelled(frames)
+        return ((s >= 0.0) & (s <= self.length)).astype(float)
 
     def parameters(self, frames) -> np.ndarray:
         return self.table.t(self.distances(frames))
@@ -73,7 +84,7 @@ class PathMotion:
     def velocity(self, frames) -> np.ndarray:
         """d position / d frame: the unit tangent times the profile's speed."""
         frames = np.asarray(frames, dtype=float)
-        speed = self.profile.speed(frames) * (-1.0 if self.opts.reverse else 1.0)
+        speed = self.profile.speed(frames) * (-1.0 if self.opts.reverse else 1.0) * self._moving(frames)
         d = self.path.curve.derivative(self.parameters(frames))
         unit = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-300)
         return unit * speed[:, None]
@@ -272,7 +283,7 @@ class Plan:
     ranges: dict
     notes: list
     warnings: list = field(default_factory=list)
-    checks: tuple = ()  # (frames (k,), world positions (k, 3), world rotations (k, 4) or None) to verify
+    checks: dict = field(default_factory=dict)  # ob -> (frames (k,), world (k, 3), rotations (k, 4) or None)
 
 
 def _shape_animated(data) -> bool:
@@ -326,31 +337,55 @@ def plan_bake(context, scene, objects, path_ob, opts, report_progress=None) -> P
                     "to stand still; bake every N frames instead, or remove that animation")
     frames = key_frames(motion.f0, motion.f1, opts.key_step)
     tgts = read_targets(context, scene, objects, frames[:1] if sparse else frames, report_progress)
-    keys, ranges = {}, {}
-    if not sparse:  # the same motion for every object: compute it once
-        t = motion.parameters(frames)
-        world = motion.path.curve(t)
-        rot = motion.orientation(frames, t)
+    motions = _followers(motion, objects, float(getattr(opts, "spacing", 0.0)), notes)
+    keys, ranges, checks, dense = {}, {}, {}, {}
     for i, ob in enumerate(objects):
-        target = tgts[ob]
+        target, m = tgts[ob], motions[ob]
         if sparse:
-            keys[ob], more = _sparse_keys(target, motion, opts)
-            notes += [f"{ob.name}: {m}" for m in more]
+            keys[ob], more = _sparse_keys(target, m, opts)
+            notes += [f"{ob.name}: {x}" for x in more]
+            check = np.unique(np.round(np.linspace(m.f0, m.f1, CHECKS)))
+            checks[ob] = (check, m.position(check), m.orientation(check))
         else:
+            if m.lag not in dense:  # one motion per distinct lag: computed once
+                t = m.parameters(frames)
+                dense[m.lag] = (m.path.curve(t), m.orientation(frames, t))
+            world, rot = dense[m.lag]
             keys[ob] = _dense_keys(target, world, rot, frames)
-        ranges[ob] = tuple(target.action_frames([motion.f0, motion.f1]))
+            idx = _check_frames(frames)
+            checks[ob] = (frames[idx], world[idx], None if rot is None else rot[idx])
+        ranges[ob] = tuple(target.action_frames([m.f0, m.f1]))
         warning = _float32_warning(ob, keys[ob], opts.tolerance_location)
         if warning:
             warnings.append(warning)
         if report_progress is not None:
             report_progress(0.5 + 0.3 * (i + 1) / len(objects))
-    if sparse:
-        check = np.unique(np.round(np.linspace(motion.f0, motion.f1, CHECKS)))
-        checks = (check, motion.position(check), motion.orientation(check))
-    else:
-        idx = _check_frames(frames)
-        checks = (frames[idx], world[idx], None if rot is None else rot[idx])
     return Plan(motion, keys, ranges, notes, warnings, checks)
+
+
+def _followers(motion: PathMotion, objects: list, spacing: float, notes: list) -> dict:
+    """{object: its motion}: all the same with no spacing; else the object furthest
+    along the path now (its world position projected on the path) leads and each next
+    one lags ``spacing`` more behind, in distance along the path."""
+    if spacing < 0:
+        raise SplineMotionError(f"the spacing must be 0 or more, got {spacing:g}")
+    if spacing == 0 or len(objects) < 2:
+        return {ob: motion for ob in objects}
+    from dataclasses import replace
+
+    from ..core.projection import nearest_parameters
+
+    now = np.array([np.array(ob.matrix_world.translation) for ob in objects])
+    s = motion.table.s(nearest_parameters(motion.path.curve, now))
+    along = (motion.length - s) if motion.opts.reverse else s
+    if motion.wrap:
+        along = np.mod(along - motion.opts.start_offset, motion.length)
+    order = sorted(range(len(objects)), key=lambda k: (-along[k], objects[k].name))
+    if (len(objects) - 1) * spacing >= motion.length and motion.wrap:
+        raise SplineMotionError(f"{len(objects)} objects {spacing:g} apart need more than the whole loop "
+                                f"({motion.length:.6g}); use a smaller spacing")
+    notes.append("in order along the path: " + ", ".join(objects[k].name for k in order))
+    return {objects[k]: replace(motion, lag=rank * spacing, notes=[]) for rank, k in enumerate(order)}
 
 
 CHECKS = 5  # frames at which what Blender plays is compared with the plan after writing
@@ -383,18 +418,19 @@ def _verify(scene, plan: Plan, opts) -> str | None:
     """Why what Blender plays after writing differs from the plan, or None."""
     from ..core.quaternion import from_matrix
 
-    frames, world, quats = plan.checks
     objects = list(plan.keys)
+    frames = next(iter(plan.checks.values()))[0]
     pos, rot = _played(scene, objects, frames)
     sparse = opts.key_mode == "SPARSE"
-    tol = max(1e-5 * plan.motion.length, 8 * float(np.spacing(np.float32(np.abs(world).max()))))
-    tol += opts.tolerance_location if sparse else 0.0
     rtol = 1e-4 + (opts.tolerance_rotation if sparse else 0.0)
     for k, ob in enumerate(objects):
+        _frames, world, quats = plan.checks[ob]
+        tol = max(1e-5 * plan.motion.length, 8 * float(np.spacing(np.float32(np.abs(world).max()))))
+        tol += opts.tolerance_location if sparse else 0.0
         err = np.linalg.norm(pos[k] - world, axis=1)
         if err.max() > tol:
             i = int(err.argmax())
-            return (f"{ob.name} plays {err[i]:.3g} away from the path at frame {frames[i]:g} (more than {tol:.3g})")
+            return f"{ob.name} plays {err[i]:.3g} away from the path at frame {frames[i]:g} (more than {tol:.3g})"
         if quats is not None:
             q = from_matrix(rot[k])
             angle = 2 * np.arccos(np.clip(np.abs((q * quats).sum(-1)), 0.0, 1.0))

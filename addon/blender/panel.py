@@ -95,6 +95,7 @@ class SPLINE_MOTION_PT_bake(_SubPanel, bpy.types.Panel):
         col.prop(s, "ease_in")
         col.prop(s, "ease_out")
         col.prop(s, "start_offset")
+        col.prop(s, "spacing")
         col = layout.column(heading="Path")
         col.prop(s, "reverse")
         col.prop(s, "loop")

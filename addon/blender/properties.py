@@ -154,6 +154,12 @@ def bake_props() -> dict:
             name="Start Offset", description="Distance along the path (scene units, world space) where the "
             "motion starts", default=0.0, min=0.0, soft_max=100.0, subtype="DISTANCE",
         ),
+        "spacing": FloatProperty(
+            name="Spacing", description="Distance along the path (scene units, world space) between consecutive "
+            "selected objects: the one furthest along the path leads and follows the timing, each next one keeps "
+            "exactly this far behind it (0: all move together)", default=0.0, min=0.0, soft_max=100.0,
+            subtype="DISTANCE",
+        ),
         "reverse": BoolProperty(
             name="Reverse", description="Travel from the end of the path to its start", default=False,
         ),

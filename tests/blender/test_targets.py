@@ -463,3 +463,26 @@ def test_loop_with_a_duration_shorter_than_the_eases_says_what_to_change(scene):
         bpy.ops.spline_motion.bake_along_curve(loop=True, timing="DURATION", duration=0.5, ease_in=20, ease_out=20)
     assert "positive finite" not in str(err.value)
     assert scene_fingerprint() == before
+
+
+# ------------------------------------------------------------------ issue 12, item 5: Spacing
+@pytest.mark.parametrize("timing", [dict(), dict(timing="SPEED", speed=9.0, ease_in=10.0)])
+def test_spacing_keeps_a_train_exactly_apart_along_the_path(scene, timing):
+    from tests.blender.test_ops_bake import Arc, BezierOracle, bezier_path, project
+
+    path = bezier_path(scene)
+    oracle = BezierOracle(path)
+    arc = Arc(oracle)
+    wagons = []
+    for name, t in (("W0", 0.5), ("W1", 3.5), ("W2", 1.5), ("W3", 2.5)):  # W1 is furthest along
+        wagons.append(empty(name, location=tuple(oracle.point(np.array([t]))[0])))
+    spacing = 2.0
+    assert bake(wagons, path, spacing=spacing, start_offset=3 * spacing, **timing) == {"FINISHED"}
+    order = [bpy.data.objects[n] for n in ("W1", "W3", "W2", "W0")]
+    s = np.array([arc.s(project(oracle, played(scene, w))) for w in order])  # (4, frames)
+    gaps = s[0] - s[1:]  # behind the leader: spacing, 2 spacing, 3 spacing
+    want = spacing * np.arange(1, 4)[:, None]
+    err = np.abs(gaps - want).max()
+    print(f"\nspacing {spacing} ({timing or 'Frame Range'}): gaps off by at most {err:.3g} (L = {arc.length:.4g})")
+    assert err < 1e-5 * arc.length
+    assert s[0].max() > 0.95 * arc.length  # the leader goes (nearly) to the end
