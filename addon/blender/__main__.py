@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import sys
 
-from .. import register, unregister
+from . import register, unregister
 from .cli import main
 
 if __name__ == "__main__":

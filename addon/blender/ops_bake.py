@@ -9,11 +9,12 @@ for every object before anything is written.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import bpy
 import numpy as np
 
+from ..core.path_motion import PathMotion, timing_profile
 from . import anim, properties
 from .errors import SplineMotionError
 from .ops_common import (
@@ -35,120 +36,6 @@ FD_STEP = 1e-3  # frames: central differences of rotation slopes for sparse keys
 
 
 # ------------------------------------------------------------------- motion
-@dataclass
-class PathMotion:
-    """The exact motion along a path, as functions of the frame (vectorized).
-
-    ``position(frames)`` -> (n, 3) world; ``velocity(frames)`` -> (n, 3) world units per
-    frame; ``orientation(frames)`` -> (n, 4) world rotation quaternions (w, x, y, z), or
-    None when the orientation is left unchanged.
-    """
-
-    path: object
-    table: object
-    f0: int
-    f1: int
-    profile: object  # a core SpeedProfile over frames
-    wrap: bool
-    opts: object
-    frames_fn: object = None
-    notes: list = field(default_factory=list)
-    lag: float = 0.0  # distance behind the profile (a follower with Spacing)
-
-    @property
-    def length(self) -> float:
-        return float(self.table.length)
-
-    def _travelled(self, frames) -> np.ndarray:
-        return self.profile.distance(np.asarray(frames, dtype=float)) - self.lag
-
-    def distances(self, frames) -> np.ndarray:
-        from ..core.speed_profiles import path_distance
-
-        d = self._travelled(frames)
-        return path_distance(d, self.length, self.opts.start_offset, self.opts.reverse, self.wrap, clamp=True)
-
-    def _moving(self, frames) -> np.ndarray:
-        """1 where the motion is on the path, 0 where it holds at an end of an open path."""
-        if self.wrap:
-            return np.ones(np.shape(frames))
-        s = self.opts.start_offset + self._travelled(frames)
-        return ((s >= 0.0) & (s <= self.length)).astype(float)
-
-    def parameters(self, frames) -> np.ndarray:
-        return self.table.t(self.distances(frames))
-
-    def position(self, frames) -> np.ndarray:
-        return self.path.curve(self.parameters(frames))
-
-    def velocity(self, frames) -> np.ndarray:
-        """d position / d frame: the unit tangent times the profile's speed."""
-        frames = np.asarray(frames, dtype=float)
-        speed = self.profile.speed(frames) * (-1.0 if self.opts.reverse else 1.0) * self._moving(frames)
-        d = self.path.curve.derivative(self.parameters(frames))
-        unit = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-300)
-        return unit * speed[:, None]
-
-    def orientation(self, frames, t=None) -> np.ndarray | None:
-        """World rotations (n, 4) at frames (``t``: their path parameters, if known)."""
-        if self.frames_fn is None:
-            return None
-        return self.frames_fn(self.parameters(frames) if t is None else t, frames)
-
-
-def _timing(opts, length: float, fps: float, f0: int, f1: int, cyclic: bool):
-    """(speed profile over frames, wrap, notes) for the timing options."""
-    from ..core.speed_profiles import ConstantSpeed, EaseInOut
-
-    offset = float(opts.start_offset)
-    loop = bool(opts.loop)
-    if loop and not cyclic:
-        raise SplineMotionError("Loop needs a cyclic path: make the spline cyclic (Alt+C) or turn Loop off")
-    if offset >= length and not loop:
-        raise SplineMotionError(f"the start offset {offset:g} is not shorter than the path ({length:.6g}); "
-                                "use a smaller offset")
-    span = float(f1 - f0)
-    ease_in, ease_out = float(opts.ease_in), float(opts.ease_out)
-    travel = length if loop else length - offset  # a loop goes a whole lap from the offset
-    if opts.timing == "RANGE":
-        frames_total = span
-    elif opts.timing == "DURATION":
-        if not opts.duration > 0:
-            raise SplineMotionError("the duration must be more than 0 seconds")
-        frames_total = float(opts.duration) * fps
-    else:
-        if not opts.speed > 0:
-            raise SplineMotionError("the speed must be more than 0")
-        cruise = float(opts.speed) / fps
-        frames_total = travel / cruise + 0.5 * (ease_in + ease_out)
-    if loop and opts.timing != "RANGE" and frames_total < span:
-        if frames_total <= 0.5 * (ease_in + ease_out) + 1e-9:
-            lap = f"the Duration ({opts.duration:g} s, {frames_total:.6g} frames)" if opts.timing == "DURATION" else (
-                f"one lap at this Speed ({frames_total:.6g} frames)")
-            raise SplineMotionError(
-                f"with Loop, {lap} must last longer than half of ease in + ease out "
-                f"({0.5 * (ease_in + ease_out):g} frames): lengthen the Duration (or lower the Speed), or shorten "
-                "the eases")
-        # keep the cruise speed and go round until the end of the range
-        cruise = travel / (frames_total - 0.5 * (ease_in + ease_out))
-        frames_total = span
-        travel = cruise * (span - 0.5 * (ease_in + ease_out))
-    if ease_in + ease_out > frames_total + 1e-9:
-        raise SplineMotionError(f"ease in ({ease_in:g}) and ease out ({ease_out:g}) together last longer than the "
-                                f"motion ({frames_total:.6g} frames); shorten them")
-    try:
-        if ease_in > 0 or ease_out > 0:
-            profile = EaseInOut(travel, frames_total, ease_in, ease_out, start=f0)
-        else:
-            profile = ConstantSpeed(duration=frames_total, length=travel, start=f0)
-    except ValueError as err:
-        raise SplineMotionError(f"timing: {err}") from None
-    notes = []
-    if frames_total < span - 1e-9:
-        notes.append(f"reaches the end at frame {f0 + frames_total:.6g} and holds there")
-    return profile, loop, notes
-
-
 def _orientation_fn(path, opts):
     """World orientation (n, 3, 3) at curve parameters along the path, or None."""
     if opts.orientation == "NONE":
@@ -168,8 +55,8 @@ def _orientation_fn(path, opts):
         raise SplineMotionError(f"cannot orient along {path.source}: {err}") from None
 
 
-def plan_motion(context, scene, path_ob, opts) -> PathMotion:
-    """Read the path and build the exact motion (no scene change)."""
+def plan_motion(context, scene, path_ob, opts):
+    """Read the path and build the exact motion (no scene change): (PathMotion, Path)."""
     from ..blender.read_curves import read_path
     from ..core.arclength import ArcLengthTable
 
@@ -181,19 +68,27 @@ def plan_motion(context, scene, path_ob, opts) -> PathMotion:
         raise SplineMotionError(f"cannot measure {path.source}: {err}") from None
     if not table.length > 1e-9 * max(1.0, float(np.abs(path.curve.control_points).max())):
         raise SplineMotionError(f"{path.source} has zero length: move its points apart")
-    profile, wrap, notes = _timing(opts, table.length, scene_fps(scene), f0, f1, path.cyclic)
-    motion = PathMotion(path, table, f0, f1, profile, wrap, opts, notes=notes)
+    fps = scene_fps(scene)
+    try:
+        profile, wrap, notes = timing_profile(
+            opts.timing, table.length, fps, f0, f1, path.cyclic, offset=float(opts.start_offset),
+            loop=bool(opts.loop), duration=float(opts.duration), speed=float(opts.speed),
+            ease_in=float(opts.ease_in), ease_out=float(opts.ease_out))
+    except ValueError as err:
+        raise SplineMotionError(str(err)) from None
     orient = _orientation_fn(path, opts)
+    frames_fn = None
     if orient is not None:
-        fps = scene_fps(scene)
+        bank = opts.orientation == "BANK"
 
         def frames_fn(t, frames):
             # banking reads the speed along the path in world units per second
-            speed = np.abs(profile.speed(np.asarray(frames, dtype=float))) * fps if opts.orientation == "BANK" else None
+            speed = np.abs(profile.speed(np.asarray(frames, dtype=float))) * fps if bank else None
             return orient.quaternions(t, speed=speed)
 
-        motion.frames_fn = frames_fn
-    return motion
+    motion = PathMotion(path.curve, table, f0, f1, profile, wrap, float(opts.start_offset), bool(opts.reverse),
+                        frames_fn, notes=notes)
+    return motion, path
 
 
 # ------------------------------------------------------------------- keys
@@ -232,7 +127,7 @@ def _sparse_keys(target, motion: PathMotion, opts) -> tuple[list[ChannelKeys], l
     keys += [ChannelKeys("location", i, at, fit.values[:, i], fit.slopes[:, i] / scale) for i in range(3)]
     notes.append(f"{len(fit)} location keys (max error {fit.max_error:.3g})")
     notes += more
-    if motion.frames_fn is not None:
+    if motion.orient is not None:
         channel = rotation_path(ob.rotation_mode)
         if channel == "rotation_axis_angle":
             raise SplineMotionError(f"sparse rotation keys need {ob.name} in Quaternion or Euler rotation mode "
@@ -279,6 +174,7 @@ class Plan:
     ``ranges[ob]`` they replace."""
 
     motion: PathMotion
+    source: str  # the path, as the report names it
     keys: dict
     ranges: dict
     notes: list
@@ -326,7 +222,7 @@ def plan_bake(context, scene, objects, path_ob, opts, report_progress=None) -> P
     for ob in objects:
         check_editable(ob, opts.new_action)
     check_hierarchy(objects, path_ob)
-    motion = plan_motion(context, scene, path_ob, opts)
+    motion, path = plan_motion(context, scene, path_ob, opts)
     notes, warnings = list(motion.notes), _path_warnings(path_ob)
     sparse = opts.key_mode == "SPARSE"
     if sparse:
@@ -349,7 +245,7 @@ def plan_bake(context, scene, objects, path_ob, opts, report_progress=None) -> P
         else:
             if m.lag not in dense:  # one motion per distinct lag: computed once
                 t = m.parameters(frames)
-                dense[m.lag] = (m.path.curve(t), m.orientation(frames, t))
+                dense[m.lag] = (m.curve(t), m.orientation(frames, t))
             world, rot = dense[m.lag]
             keys[ob] = _dense_keys(target, world, rot, frames)
             idx = _check_frames(frames)
@@ -360,7 +256,7 @@ def plan_bake(context, scene, objects, path_ob, opts, report_progress=None) -> P
             warnings.append(warning)
         if report_progress is not None:
             report_progress(0.5 + 0.3 * (i + 1) / len(objects))
-    return Plan(motion, keys, ranges, notes, warnings, checks)
+    return Plan(motion, path.source, keys, ranges, notes, warnings, checks)
 
 
 def _followers(motion: PathMotion, objects: list, spacing: float, notes: list) -> dict:
@@ -371,15 +267,10 @@ def _followers(motion: PathMotion, objects: list, spacing: float, notes: list) -
         raise SplineMotionError(f"the spacing must be 0 or more, got {spacing:g}")
     if spacing == 0 or len(objects) < 2:
         return {ob: motion for ob in objects}
-    from dataclasses import replace
-
     from ..core.projection import nearest_parameters
 
     now = np.array([np.array(ob.matrix_world.translation) for ob in objects])
-    s = motion.table.s(nearest_parameters(motion.path.curve, now))
-    along = (motion.length - s) if motion.opts.reverse else s
-    if motion.wrap:
-        along = np.mod(along - motion.opts.start_offset, motion.length)
+    along = motion.along(motion.table.s(nearest_parameters(motion.curve, now)))
     order = sorted(range(len(objects)), key=lambda k: (-along[k], objects[k].name))
     if (len(objects) - 1) * spacing >= motion.length and motion.wrap:
         raise SplineMotionError(f"{len(objects)} objects {spacing:g} apart need more than the whole loop "
@@ -483,7 +374,7 @@ def run_bake(context, scene, objects, path_ob, opts, report_progress=None, warn=
     m = plan.motion
     per_frame = getattr(m.profile, "cruise_speed", getattr(m.profile, "speed_value", None))
     names = ", ".join(ob.name for ob in plan.keys)
-    text = (f"Baked {names} along {m.path.source}: length {m.length:.6g}, frames {m.f0}..{m.f1}, "
+    text = (f"Baked {names} along {plan.source}: length {m.length:.6g}, frames {m.f0}..{m.f1}, "
             f"{total} keys")
     if per_frame is not None:
         cruise = " cruise" if opts.ease_in > 0 or opts.ease_out > 0 else ""

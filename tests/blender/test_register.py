@@ -108,7 +108,25 @@ def test_enable_disable_enable_as_an_addon(tmp_path):
         for name in [n for n in sys.modules if n == "spline_motion" or n.startswith("spline_motion.")]:
             del sys.modules[name]
         addon.register()
-    assert _MODULES
+
+
+def test_every_module_with_classes_is_registered():
+    """A module of addon.blender that defines CLASSES (or register_extra) but is missing
+    from _MODULES would never be registered."""
+    import importlib
+    import pkgutil
+
+    import addon.blender as pkg
+
+    found = set()
+    for info in pkgutil.iter_modules(pkg.__path__):
+        if info.name == "__main__":
+            continue
+        mod = importlib.import_module(f"addon.blender.{info.name}")
+        if getattr(mod, "CLASSES", ()) or hasattr(mod, "register_extra"):
+            found.add(mod.__name__)
+    assert found == {m.__name__ for m in _MODULES if getattr(m, "CLASSES", ()) or hasattr(m, "register_extra")}
+    assert "addon.blender.ops_bake" in found
 
 
 def test_panel_settings_cover_every_operator_option():
