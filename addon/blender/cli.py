@@ -327,16 +327,13 @@ def _cmd_smooth(args) -> str:
 
 
 def _cmd_measure(args) -> str:
-    from .ops_measure import measure
+    from .ops_measure import run_measure
 
     _open(args.input)
     ob = _objects([args.object])[0]
     with _scene(args.scene) as scene:
         f0, f1 = args.frames if args.frames else (scene.frame_start, scene.frame_end)
-        m = measure(scene, ob, int(f0), int(f1), args.samples)
-    ratio = m.speeds.max() / m.speeds.min() if m.speeds.min() > 0 else float("inf")
-    return (f"{ob.name}, frames {f0}..{f1}: length {m.length:.9g}, speed min {m.speeds.min():.9g} mean "
-            f"{m.speeds.mean():.9g} max {m.speeds.max():.9g} (max/min {ratio:.9g})")
+        return run_measure(scene, ob, int(f0), int(f1), args.samples, digits=9)
 
 
 COMMANDS = {"bake": _cmd_bake, "retime": _cmd_retime, "smooth": _cmd_smooth, "measure": _cmd_measure}

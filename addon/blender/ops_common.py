@@ -2,8 +2,9 @@
 
 Operators subclass ``SplineMotionOperator`` and implement ``run(context) -> str``:
 everything is validated and computed before anything is written; a
-``SplineMotionError`` or ``ValueError`` becomes an ERROR report and {'CANCELLED'},
-the returned string becomes the INFO report.
+``SplineMotionError`` becomes an ERROR report and {'CANCELLED'} (any other exception
+is a bug: a traceback), ``self.warn(text)`` a WARNING report, the returned string the
+INFO report.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from ..core import channels
 from . import anim, targets
 from .errors import SplineMotionError
 
-USER_ERRORS = (SplineMotionError, ValueError)
+USER_ERRORS = (SplineMotionError,)
 
 
 class SplineMotionOperator:
@@ -46,6 +47,7 @@ class SplineMotionOperator:
         return True
 
     def warn(self, text: str) -> None:
+        """Report ``text`` as a WARNING once the operator has finished."""
         if not hasattr(self, "_warnings"):
             self._warnings = []
         self._warnings.append(text)

@@ -85,6 +85,42 @@ def measure(scene, ob, f0: int, f1: int, samples_per_frame: int = 1, report_prog
     return Measurement(times, pos, steps, steps / dt, turns, turns / dt, frames, frame_speed)
 
 
+def run_measure(scene, ob, f0: int, f1: int, samples_per_frame: int = 1, key_speed: bool = False,
+                report_progress=None, digits: int = 6) -> str:
+    """Measure ``ob`` over f0..f1 (``measure``), optionally key its speed into the
+    custom property "speed", store the figures in the scene's settings, and return the
+    report (figures to ``digits`` significant digits). The one path for the operator
+    and the CLI."""
+    if key_speed:
+        old = ob.get("speed")
+        if old is not None and not isinstance(old, (int, float)):
+            raise SplineMotionError(f"{ob.name} already has a custom property \"speed\" that is not a number; "
+                                    "rename it or turn off Key Speed")
+    m = measure(scene, ob, f0, f1, samples_per_frame, report_progress)
+    if key_speed:
+        if "speed" not in ob:
+            ob["speed"] = 0.0
+            ui = ob.id_properties_ui("speed")
+            ui.update(description="Speed of the object in scene units per second (Spline Motion)", min=0.0)
+        write_channels(ob, [ChannelKeys('["speed"]', 0, m.frames, m.frame_speed, group="Spline Motion")],
+                       frame_range=(f0, f1))
+    settings = getattr(scene, "spline_motion", None)
+    if settings is not None:
+        settings.measured_object = ob.name
+        settings.measured_length = m.length
+        settings.measured_speed_min = float(m.speeds.min())
+        settings.measured_speed_mean = float(m.speeds.mean())
+        settings.measured_speed_max = float(m.speeds.max())
+    ratio = m.speeds.max() / m.speeds.min() if m.speeds.min() > 0 else float("inf")
+    g = f".{digits}g"
+    text = (f"{ob.name}, frames {f0}..{f1}: length {m.length:{g}}, speed min {m.speeds.min():{g}} / "
+            f"mean {m.speeds.mean():{g}} / max {m.speeds.max():{g}} per second (max/min {ratio:{g}}); "
+            f"turn rate max {np.degrees(m.angular_speeds.max()):.4g} deg/s")
+    if key_speed:
+        text += f"; keyed \"speed\" on {len(m.frames)} frames"
+    return text
+
+
 class SPLINE_MOTION_OT_measure_motion(SplineMotionOperator, bpy.types.Operator):
     """Measure the length travelled and the speed of the active object as Blender evaluates it"""
 
@@ -103,35 +139,8 @@ class SPLINE_MOTION_OT_measure_motion(SplineMotionOperator, bpy.types.Operator):
         scene = context.scene
         ob = active_object(context)
         f0, f1 = frame_range(scene, self)
-        if self.key_speed:
-            old = ob.get("speed")
-            if old is not None and not isinstance(old, (int, float)):
-                raise SplineMotionError(f"{ob.name} already has a custom property \"speed\" that is not a number; "
-                                        "rename it or turn off Key Speed")
-        n = (f1 - f0) * self.samples_per_frame + 1
-        with progress(context, n) as update:
-            m = measure(scene, ob, f0, f1, self.samples_per_frame, update)
-        if self.key_speed:
-            if "speed" not in ob:
-                ob["speed"] = 0.0
-                ui = ob.id_properties_ui("speed")
-                ui.update(description="Speed of the object in scene units per second (Spline Motion)", min=0.0)
-            write_channels(ob, [ChannelKeys('["speed"]', 0, m.frames, m.frame_speed, group="Spline Motion")],
-                           frame_range=(f0, f1))
-        settings = getattr(scene, "spline_motion", None)
-        if settings is not None:
-            settings.measured_object = ob.name
-            settings.measured_length = m.length
-            settings.measured_speed_min = float(m.speeds.min())
-            settings.measured_speed_mean = float(m.speeds.mean())
-            settings.measured_speed_max = float(m.speeds.max())
-        ratio = m.speeds.max() / m.speeds.min() if m.speeds.min() > 0 else float("inf")
-        text = (f"{ob.name}, frames {f0}..{f1}: length {m.length:.6g}, speed min {m.speeds.min():.6g} / "
-                f"mean {m.speeds.mean():.6g} / max {m.speeds.max():.6g} per second (max/min {ratio:.6g}); "
-                f"turn rate max {np.degrees(m.angular_speeds.max()):.4g} deg/s")
-        if self.key_speed:
-            text += f"; keyed \"speed\" on {len(m.frames)} frames"
-        return text
+        with progress(context, (f1 - f0) * self.samples_per_frame + 1) as update:
+            return run_measure(scene, ob, f0, f1, self.samples_per_frame, self.key_speed, update)
 
 
 CLASSES = (SPLINE_MOTION_OT_measure_motion,)

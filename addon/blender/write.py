@@ -27,6 +27,7 @@ import bpy
 import numpy as np
 
 from . import anim
+from .errors import SplineMotionError
 
 TRANSFORM_GROUP = "Object Transforms"
 
@@ -105,47 +106,48 @@ class WriteResult:
 
 
 def validate(id_data, keys: list[ChannelKeys], frame_range: tuple[float, float] | None = None) -> None:
-    """Raise ValueError when ``keys`` cannot be written to ``id_data`` (nothing is touched)."""
+    """Raise SplineMotionError (a ValueError) when ``keys`` cannot be written to ``id_data``
+    (nothing is touched)."""
     if not keys:
-        raise ValueError("nothing to write: no channels were given")
+        raise SplineMotionError("nothing to write: no channels were given")
     seen = set()
     for ck in keys:
         name = f"{ck.data_path}[{ck.index}]"
         if (ck.data_path, ck.index) in seen:
-            raise ValueError(f"channel {name} is given twice")
+            raise SplineMotionError(f"channel {name} is given twice")
         seen.add((ck.data_path, ck.index))
         try:
             prop = id_data.path_resolve(ck.data_path)
         except ValueError:
-            raise ValueError(f"{id_data.name} has no property '{ck.data_path}' to key") from None
+            raise SplineMotionError(f"{id_data.name} has no property '{ck.data_path}' to key") from None
         size = len(prop) if hasattr(prop, "__len__") and not isinstance(prop, str) else 1
         if not 0 <= ck.index < max(size, 1):
-            raise ValueError(f"channel {name}: index out of range for a property of size {size}")
+            raise SplineMotionError(f"channel {name}: index out of range for a property of size {size}")
         n = ck.frames.size
         if n == 0:
-            raise ValueError(f"channel {name}: no keys")
+            raise SplineMotionError(f"channel {name}: no keys")
         if ck.values.shape != (n,) or (ck.slopes is not None and ck.slopes.shape != (n,)):
-            raise ValueError(f"channel {name}: frames, values and slopes must have the same length")
+            raise SplineMotionError(f"channel {name}: frames, values and slopes must have the same length")
         for arr, what in ((ck.frames, "frames"), (ck.values, "values"), (ck.slopes, "slopes")):
             if arr is not None and not np.isfinite(arr).all():
-                raise ValueError(f"channel {name}: {what} contain NaN or infinite numbers")
+                raise SplineMotionError(f"channel {name}: {what} contain NaN or infinite numbers")
         if n > 1 and not (np.diff(ck.frames) > 0).all():
-            raise ValueError(f"channel {name}: key frames must be strictly increasing")
+            raise SplineMotionError(f"channel {name}: key frames must be strictly increasing")
         if frame_range is not None:
             lo, hi = frame_range
             if ck.frames[0] < lo - FRAME_EPS or ck.frames[-1] > hi + FRAME_EPS:
-                raise ValueError(f"channel {name}: keys lie outside the frame range {lo:g}..{hi:g}")
+                raise SplineMotionError(f"channel {name}: keys lie outside the frame range {lo:g}..{hi:g}")
         if np.abs(ck.values).max() > 3.0e38:
-            raise ValueError(f"channel {name}: values too large for float32 F-curve keys")
+            raise SplineMotionError(f"channel {name}: values too large for float32 F-curve keys")
         ad = getattr(id_data, "animation_data", None)
         if ad is not None and ad.drivers.find(ck.data_path, index=ck.index) is not None:
-            raise ValueError(f"{id_data.name}: {name} is driven by a driver, which would override the baked keys; "
-                             "remove the driver first")
+            raise SplineMotionError(f"{id_data.name}: {name} is driven by a driver, which would override the baked "
+                                    "keys; remove the driver first")
         chans = anim.channels(id_data)
         existing = chans.find(ck.data_path, ck.index) if chans is not None else None
         if existing is not None and len(existing.modifiers):
-            raise ValueError(f"{id_data.name}: the F-curve of {name} has modifiers, which would change the baked "
-                             "motion; remove or apply them first")
+            raise SplineMotionError(f"{id_data.name}: the F-curve of {name} has modifiers, which would change the "
+                                    "baked motion; remove or apply them first")
 
 
 def _read_keys(fc) -> dict[str, np.ndarray]:
