@@ -17,17 +17,9 @@ import numpy as np
 from ..core.path_motion import PathMotion, timing_profile
 from . import anim, properties
 from .errors import SplineMotionError
-from .ops_common import (
-    SplineMotionOperator,
-    check_editable,
-    check_hierarchy,
-    fit_sparse,
-    frame_range,
-    key_frames,
-    progress,
-    scene_fps,
-    selected_others,
-)
+from .frame_ranges import frame_range, key_frames, scene_fps
+from .ops_common import SplineMotionOperator, check_editable, check_hierarchy, progress, selected_others
+from .sparse import fit_sparse
 from .targets import is_animated, is_static, read_targets, rotation_path
 from .write import ChannelKeys, discard, restore, snapshot, validate, write_channels
 

@@ -1,4 +1,7 @@
-"""What every operator shares: error handling, frames, parents, progress.
+"""What every operator shares: error handling, progress, selection checks.
+
+The frame-range, world-map and sparse-fit helpers live in ``frame_ranges``,
+``world_maps`` and ``sparse``; their names are re-exported here.
 
 Operators subclass ``SplineMotionOperator`` and implement ``run(context) -> str``:
 everything is validated and computed before anything is written; a
@@ -11,12 +14,21 @@ from __future__ import annotations
 
 import contextlib
 
-import bpy
-import numpy as np
-
-from ..core import channels
-from . import anim, targets
+from . import anim
 from .errors import SplineMotionError
+from .frame_ranges import MAX_FRAMES, check_frame_span, frame_range, key_frames, scene_fps  # noqa: F401
+from .sparse import fit_sparse  # noqa: F401
+from .world_maps import (  # noqa: F401
+    EULER_MODES,
+    _is_animated,
+    delta_rotation_quaternion,
+    location_to_world,
+    parent_is_static,
+    parent_matrices,
+    rotation_channel_values,
+    world_rotation_to_channels,
+    world_to_location,
+)
 
 USER_ERRORS = (SplineMotionError,)
 
@@ -51,77 +63,6 @@ class SplineMotionOperator:
         if not hasattr(self, "_warnings"):
             self._warnings = []
         self._warnings.append(text)
-
-
-# ------------------------------------------------------------------- frames
-def scene_fps(scene) -> float:
-    """Frames per second of the scene (fps / fps_base)."""
-    return scene.render.fps / scene.render.fps_base
-
-
-MAX_FRAMES = 1_000_000
-"""The longest frame range one bake accepts (keys per channel at most this + 1): a
-bounded memory use (see README, "Limits"), and a clear refusal instead of a stall."""
-
-
-def check_frame_span(f0: float, f1: float, where: str = "the frame range") -> None:
-    """Refuse a range longer than ``MAX_FRAMES`` frames with a message that says why."""
-    if f1 - f0 > MAX_FRAMES:
-        raise SplineMotionError(
-            f"{where} {f0:g}..{f1:g} spans {f1 - f0:,.0f} frames; one bake handles at most {MAX_FRAMES:,}: "
-            "bake a shorter range (or several ranges one after another)"
-        )
-
-
-def frame_range(scene, props) -> tuple[int, int]:
-    """(first, last) frame from ``use_scene_range`` / ``frame_start`` / ``frame_end``."""
-    if getattr(props, "use_scene_range", True):
-        f0, f1 = scene.frame_start, scene.frame_end
-        where = "the scene's frame range"
-    else:
-        f0, f1 = props.frame_start, props.frame_end
-        where = "Start and End"
-    if f1 <= f0:
-        raise SplineMotionError(f"{where} is {f0}..{f1}: the last frame must come after the first; fix the range")
-    check_frame_span(f0, f1, where)
-    return int(f0), int(f1)
-
-
-def key_frames(f0: float, f1: float, step: int = 1) -> np.ndarray:
-    """f0, f0 + step, ... and always f1 (float frames)."""
-    if step < 1:
-        raise SplineMotionError(f"key every {step} frames: the step must be 1 or more")
-    check_frame_span(f0, f1, "the keyed range")
-    frames = np.arange(f0, f1, step, dtype=float)
-    return np.append(frames, float(f1))
-
-
-# ------------------------------------------------------------------- parents
-# The basis-to-world maps come from the target model (``targets``): what Blender
-# evaluates, parent-curve paths and linear constraints included.
-_is_animated = targets.is_animated
-parent_is_static = targets.is_static
-
-
-def parent_matrices(scene, ob, frames: np.ndarray, progress=None) -> np.ndarray:
-    """(n, 4, 4) basis-to-world maps at ``frames`` (one (1, 4, 4) when nothing above the
-    object moves), measured from Blender's evaluation; the current frame is restored."""
-    return targets.read_targets(bpy.context, scene or bpy.context.scene, [ob], np.atleast_1d(frames),
-                                progress)[ob].maps
-
-
-def world_to_location(ob, world: np.ndarray, parents: np.ndarray) -> np.ndarray:
-    """Location channel values (n, 3) that put the object's origin at ``world`` (n, 3)
-    under basis-to-world maps ``parents`` ((n or 1), 4, 4); delta location removed."""
-    try:
-        return channels.location_from_world(world, parents, ob.delta_location)
-    except ValueError:
-        raise SplineMotionError(f"the parent of {ob.name} has zero scale: no location can place the object") from None
-
-
-def location_to_world(ob, location: np.ndarray, parents: np.ndarray) -> np.ndarray:
-    """World positions (n, 3) of location channel values (n, 3) (delta location added)."""
-    return channels.location_to_world(location, parents, ob.delta_location)
 
 
 # ------------------------------------------------------------------- progress
@@ -192,46 +133,3 @@ def active_object(context):
     if ob is None:
         raise SplineMotionError("no active object: click an object to make it active")
     return ob
-
-
-# ------------------------------------------------------------------- rotations
-EULER_MODES = channels.EULER_MODES
-
-
-def delta_rotation_quaternion(ob) -> np.ndarray:
-    """The object's delta rotation as a quaternion (4,) (R_basis = R_delta @ R_channels)."""
-    return channels.delta_quaternion(ob.rotation_mode, ob.delta_rotation_euler, ob.delta_rotation_quaternion)
-
-
-def world_rotation_to_channels(ob, world_q: np.ndarray, parents: np.ndarray) -> np.ndarray:
-    """Quaternions (n, 4) for the rotation channels that give the object the world
-    orientations ``world_q`` (n, 4) under basis-to-world maps ``parents``; refuses
-    mirrored objects and parents that mirror, shear or scale unevenly."""
-    return targets.Target(ob, parents).channel_quaternions(world_q)
-
-
-def rotation_channel_values(ob, quats: np.ndarray, reference=None) -> tuple[str, np.ndarray]:
-    """The object's own rotation channel and its values for quaternions (n, 4),
-    continuous from ``reference`` (values of that channel), by default the value its
-    F-curves give at the current frame (the property's value where it has none)."""
-    path = targets.rotation_path(ob.rotation_mode)
-    if reference is None:
-        reference = np.array(getattr(ob, path), dtype=float)
-    return channels.rotation_values(quats, ob.rotation_mode, reference)
-
-
-# ------------------------------------------------------------------- sparse keys
-def fit_sparse(f0: float, f1: float, values, slopes, tol: float, error_fn=None, candidates=None, what: str = "keys"):
-    """Sparse keys within ``tol`` (``core.keyfit.fit_keys``): keys on whole frames (and
-    ``candidates``) first; where the motion turns too fast for that (a sharp corner),
-    keys may also sit between frames. Returns (FittedKeys, notes for the report)."""
-    from ..core.keyfit import fit_keys
-
-    fit = fit_keys(f0, f1, values, slopes, tol, error_fn=error_fn, candidates=candidates)
-    notes = []
-    if not fit.within_tolerance:
-        fit = fit_keys(f0, f1, values, slopes, tol, error_fn=error_fn, any_frame=True, min_spacing=0.125)
-        notes.append(f"{what} needed keys between frames to stay within the tolerance")
-        if not fit.within_tolerance:
-            notes.append(f"{what} error {fit.max_error:.3g} is above the tolerance {tol:.3g}")
-    return fit, notes

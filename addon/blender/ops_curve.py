@@ -13,7 +13,8 @@ import numpy as np
 
 from . import properties
 from .errors import SplineMotionError
-from .ops_common import SplineMotionOperator, location_to_world, parent_matrices, selected_others
+from .ops_common import SplineMotionOperator, selected_others
+from .world_maps import location_to_world, parent_matrices
 
 
 def keyed_world_positions(scene, ob) -> tuple[np.ndarray, np.ndarray]:

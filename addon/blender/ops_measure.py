@@ -10,7 +10,8 @@ import numpy as np
 
 from . import properties
 from .errors import SplineMotionError
-from .ops_common import MAX_FRAMES, SplineMotionOperator, active_object, frame_range, progress, scene_fps
+from .frame_ranges import MAX_FRAMES, frame_range, scene_fps
+from .ops_common import SplineMotionOperator, active_object, progress
 from .write import ChannelKeys, write_channels
 
 

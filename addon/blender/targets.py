@@ -169,7 +169,7 @@ def nla_time(ob, f0: float, f1: float) -> tuple[float, float]:
             "of its action (the range starts before it, or it repeats or holds inside the range): bake a range "
             "inside one repeat of the strip, or leave tweak mode"
         )
-    frames = np.arange(np.floor(f0), np.ceil(f1) + 1.0)
+    frames = np.arange(np.floor(f0), max(np.ceil(f1), np.floor(f0) + 1.0) + 1.0)
     mapped = np.array([ad.nla_tweak_strip_time_to_scene(float(f), invert=True) for f in frames])
     scale = (mapped[-1] - mapped[0]) / (frames[-1] - frames[0])
     offset = mapped[0] - scale * frames[0]
