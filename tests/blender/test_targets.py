@@ -486,3 +486,23 @@ def test_spacing_keeps_a_train_exactly_apart_along_the_path(scene, timing):
     print(f"\nspacing {spacing} ({timing or 'Frame Range'}): gaps off by at most {err:.3g} (L = {arc.length:.4g})")
     assert err < 1e-5 * arc.length
     assert s[0].max() > 0.95 * arc.length  # the leader goes (nearly) to the end
+
+
+def test_cli_spacing_bakes_the_same_train(scene, tmp_path):
+    from addon.blender import cli
+    from tests.blender.test_ops_bake import Arc, BezierOracle, bezier_path, project
+
+    path = bezier_path(scene)
+    oracle = BezierOracle(path)
+    for name, t in (("A", 0.5), ("B", 2.5)):  # B is further along: it leads
+        empty(name, location=tuple(oracle.point(np.array([t]))[0]))
+    src = tmp_path / "train.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(src))
+    out = tmp_path / "train_baked.blend"
+    assert cli.main(["bake", str(src), "--objects", "A", "B", "--curve", "Road", "--spacing", "1.5",
+                     "--offset", "1.5", "-o", str(out)]) == 0
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    scene = bpy.context.scene
+    arc = Arc(BezierOracle(bpy.data.objects["Road"]))
+    s = [arc.s(project(oracle, played(scene, bpy.data.objects[n]))) for n in ("B", "A")]
+    assert np.abs(s[0] - s[1] - 1.5).max() < 1e-5 * arc.length
