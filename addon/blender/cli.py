@@ -147,6 +147,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--path", choices=["catmull-rom", "fcurves"], default="catmull-rom",
                    help="the path through the keys (default catmull-rom) or the F-curves as they are")
     p.add_argument("--alpha", type=float, default=0.5, help="Catmull-Rom alpha (default 0.5, centripetal)")
+    p.add_argument("--no-holds", action="store_true",
+                   help="one constant speed through holds (default: holds stay, stretches between re-timed)")
     p.add_argument("--scene", help="scene name (default: the file's active scene)")
     _key_args(p, rotation=False, location=True)
 
@@ -158,6 +160,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=[m[0].lower().replace("_", "-") for m in properties.ROTATION_METHODS],
                    default="catmull-rom", help="spherical spline (default catmull-rom)")
     p.add_argument("--constant-angular-speed", action="store_true", help="turn at constant angular speed")
+    p.add_argument("--shortest-turns", action="store_true",
+                   help="Euler keys turn the short way (default: keyed Euler values and spins are kept)")
     p.add_argument("--scene", help="scene name (default: the file's active scene)")
     _key_args(p, rotation=True, location=False)
 
@@ -307,6 +311,7 @@ def _cmd_retime(args) -> str:
     def fill(opts):
         opts.path_source = "FCURVES" if args.path == "fcurves" else "CATMULL_ROM"
         opts.alpha = args.alpha
+        opts.keep_holds = not args.no_holds
 
     return _write_command(args, properties.retime_props(), fill,
                           lambda scene, opts: run_retime(bpy.context, scene, _objects(args.objects), opts))
@@ -318,6 +323,7 @@ def _cmd_smooth(args) -> str:
     def fill(opts):
         opts.method = args.method.upper().replace("-", "_")
         opts.constant_angular_speed = args.constant_angular_speed
+        opts.shortest_turns = args.shortest_turns
 
     return _write_command(args, properties.rotation_props(), fill,
                           lambda scene, opts: run_smooth(bpy.context, scene, _objects(args.objects), opts))

@@ -5,7 +5,13 @@ The path is a Catmull-Rom spline through the world positions at the key frames
 (centripetal by default), or the path the location F-curves trace now (as Blender
 evaluates them). Its exact arc length gives, for each frame of the keyed range, the
 point at distance (f - first) / (last - first) * L; the location keys in that range
-are replaced by keys every N frames (or sparse keys within a tolerance).
+are replaced by keys every N frames (or sparse keys within a tolerance), on whole
+frames plus the first and last key frame.
+
+Holds (consecutive keys at the same place) stay holds: each moving stretch between
+holds is re-timed to constant speed within its own frames (``keep_holds``, default on).
+Components without keys (location keyed on X only) keep their value and are written
+back only when the result moves them.
 """
 
 from __future__ import annotations
@@ -64,10 +70,66 @@ class _FCurvePath:
         return np.linalg.norm(self.derivative(t), axis=-1)
 
 
+HOLD_TOL = 1e-9  # relative to the size of the motion: consecutive keys this close are a hold
+
+
+def whole_key_frames(f0: float, f1: float, step: int = 1) -> np.ndarray:
+    """Key frames for a dense bake of [f0, f1]: f0, the whole frames ceil(f0), ceil(f0) +
+    step, ... inside, and f1 (as Blender's own bake keys whole frames), increasing."""
+    key_frames(np.floor(f0), np.ceil(f1), step)  # the step and span checks, with their messages
+    whole = np.arange(np.ceil(f0), np.floor(f1) + 1.0, step, dtype=float)
+    return np.unique(np.concatenate([[f0], whole, [f1]]))
+
+
+def sparse_warning(opts, ob, fit, what: str, error: float, unit: str) -> list[str]:
+    """Tell the user when sparse keys could not meet the tolerance (there is then a key on
+    every frame there; ``error`` is the largest error between frames): a WARNING report
+    through ``opts.warn`` (the operator), else a "WARNING: ..." note for the report (CLI)."""
+    if fit.within_tolerance:
+        return []
+    text = (f"{ob.name}: the {what} turns or moves too fast between frames for the tolerance; it has a key on "
+            f"every frame there, and the largest error between frames is {error:.3g} {unit}")
+    warn = getattr(opts, "warn", None)
+    if callable(warn):
+        warn(text)
+        return []
+    return [f"WARNING: {text}"]
+
+
+def _check_stepped(ob) -> None:
+    """Refuse the F-Curve path on stepped (Constant) location keys: there is no path between them."""
+    from . import anim
+
+    chans = anim.channels(ob)
+    for i in range(3):
+        fc = chans.find("location", i) if chans is not None else None
+        if fc is None or len(fc.keyframe_points) < 2:
+            continue
+        ipo = [kp.interpolation for kp in fc.keyframe_points][:-1]
+        if all(x == "CONSTANT" for x in ipo):
+            raise SplineMotionError(
+                f"{ob.name} has stepped (Constant) location keys: the F-curves jump from key to key and have no "
+                "path between them to re-time; use Path: Through Keys (a spline through the keyed positions)")
+
+
+def stretches(frames: np.ndarray, world: np.ndarray, keep_holds: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Holds between consecutive keys (k - 1,) bool, and the keys (indices) where moving
+    stretches and holds meet (the first and last key included)."""
+    size = max(float(np.ptp(world, axis=0).max()), 1.0)
+    hold = np.linalg.norm(np.diff(world, axis=0), axis=1) <= HOLD_TOL * size
+    if not keep_holds:
+        return hold, np.array([0, len(frames) - 1])
+    edge = np.zeros(len(frames), bool)
+    edge[[0, -1]] = True
+    edge[:-1] |= hold
+    edge[1:] |= hold
+    return hold, np.flatnonzero(edge)
+
+
 def _plan(scene, ob, opts):
     from ..core import CatmullRom
     from ..core.arclength import ArcLengthTable
-    from .read_keys import location_keys
+    from .read_keys import keyed_components, location_keys, needed_components
 
     check_editable(ob, opts.new_action)
     frames, local = location_keys(ob)
@@ -80,22 +142,35 @@ def _plan(scene, ob, opts):
     static = parent_is_static(ob)
     if opts.key_mode == "SPARSE" and not static:
         raise SplineMotionError(f"sparse keys need {ob.name}'s parent to stand still; key every N frames instead")
+    world_keys = location_to_world(ob, local, parent_matrices(scene, ob, frames))
+    hold, edges = stretches(frames, world_keys, getattr(opts, "keep_holds", True))
     if opts.path_source == "FCURVES":
         if not static:
             raise SplineMotionError(f"the F-curve path of {ob.name} needs a parent that stands still; "
                                     "use the Catmull-Rom path")
+        _check_stepped(ob)
         curve = _FCurvePath(ob, frames, parent_matrices(scene, ob, frames)[0])
+        key_param = frames
     else:
-        world_keys = location_to_world(ob, local, parent_matrices(scene, ob, frames))
         curve = CatmullRom(_distinct(world_keys, ob.name), alpha=float(opts.alpha))
+        key_param = curve.times[np.concatenate([[0], np.cumsum(~hold)])]
     table = ArcLengthTable(curve, tol=FCURVE_ARC_TOL if opts.path_source == "FCURVES" else ARC_TOL)
     if not table.length > 0:
         raise SplineMotionError(f"{ob.name} does not move between its location keys: nothing to re-time")
-    rate = table.length / (f1 - f0)
+    s_edge = table.s(key_param[edges])
+    s_edge[0], s_edge[-1] = 0.0, table.length
+    s_edge = np.maximum.accumulate(s_edge)
+    holds = [i for i in range(len(edges) - 1) if s_edge[i + 1] == s_edge[i]]
+    for i in holds:  # a hold sits exactly on its keyed place
+        s_edge[i + 1] = s_edge[i]
+    f_edge = frames[edges]
+    rates = np.diff(s_edge) / np.diff(f_edge)  # scene units per frame, per stretch (0 in a hold)
+
+    def arc(t):
+        return np.interp(np.asarray(t, dtype=float), f_edge, s_edge)
 
     def world_at(t):
-        s = np.clip((np.asarray(t, dtype=float) - f0) * rate, 0.0, table.length)
-        return curve(table.t(s))
+        return curve(table.t(arc(t)))
 
     if opts.key_mode == "SPARSE":
         parents = parent_matrices(scene, ob, frames[:1])
@@ -105,23 +180,35 @@ def _plan(scene, ob, opts):
             return world_to_location(ob, world_at(t), parents)
 
         def slopes(t):
-            s = np.clip((np.asarray(t, dtype=float) - f0) * rate, 0.0, table.length)
-            d = curve.derivative(table.t(s))
+            t = np.asarray(t, dtype=float)
+            d = curve.derivative(table.t(arc(t)))
             unit = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-300)
-            return np.linalg.solve(lin, (unit * rate).T).T
+            seg = np.clip(np.searchsorted(f_edge, t, side="right") - 1, 0, len(rates) - 1)
+            rate = rates[seg]
+            rate[np.isin(t, f_edge[1:-1])] = 0.0  # where a hold meets a moving stretch: the hold keeps still
+            return np.linalg.solve(lin, (unit * rate[:, None]).T).T
 
         def world_error(fitted, exact):
             return np.linalg.norm((fitted - exact) @ lin.T, axis=-1)
 
-        fit, more = fit_sparse(f0, f1, values, slopes, opts.tolerance_location, world_error, what="location")
-        keys = [ChannelKeys("location", i, fit.times, fit.values[:, i], fit.slopes[:, i]) for i in range(3)]
-        note = "; ".join([f"{len(fit)} sparse keys (max error {fit.max_error:.3g})", *more])
+        cand = np.unique(np.concatenate([np.arange(np.ceil(f0), np.floor(f1) + 1), f_edge]))
+        fit, more = fit_sparse(f0, f1, values, slopes, opts.tolerance_location, world_error, candidates=cand,
+                               what="location")
+        warned = sparse_warning(opts, ob, fit, "motion", fit.max_error, "scene units")
+        times, loc, slope = fit.times, fit.values, fit.slopes
+        note = "; ".join([f"{len(fit)} sparse keys (max error {fit.max_error:.3g})", *more, *warned])
     else:
-        grid = key_frames(f0, f1, opts.key_step)
-        loc = world_to_location(ob, world_at(grid), parent_matrices(scene, ob, grid))
-        keys = [ChannelKeys("location", i, grid, loc[:, i]) for i in range(3)]
-        note = f"{len(grid)} keys"
-    return keys, (f0, f1), table.length, rate, note
+        times = np.unique(np.concatenate([whole_key_frames(f0, f1, opts.key_step), f_edge]))
+        loc, slope = world_to_location(ob, world_at(times), parent_matrices(scene, ob, times)), None
+        note = f"{len(times)} keys"
+    if holds:
+        note += f"; kept {len(holds)} hold(s)"
+    write = needed_components(keyed_components(ob, "location", 3), loc, np.array(ob.location, dtype=float))
+    if len(write) < 3:
+        note += f"; wrote location {', '.join('XYZ'[i] for i in write)} (the others do not change)"
+    keys = [ChannelKeys("location", i, times, loc[:, i], None if slope is None else slope[:, i]) for i in write]
+    moving = rates[rates > 0]
+    return keys, (f0, f1), table.length, (float(moving.min()), float(moving.max())), note
 
 
 def run_retime(context, scene, objects, opts) -> str:
@@ -134,10 +221,12 @@ def run_retime(context, scene, objects, opts) -> str:
     for ob, keys, rng, *_ in plans:
         validate(ob, keys, rng)
     parts = []
-    for ob, keys, rng, length, rate, note in plans:
+    for ob, keys, rng, length, (lo, hi), note in plans:
         write_channels(ob, keys, frame_range=rng, new_action=opts.new_action)
+        fps = scene_fps(scene)
+        speed = f"{lo * fps:.6g}" if np.isclose(lo, hi, rtol=1e-9) else f"{lo * fps:.6g} to {hi * fps:.6g}"
         parts.append(f"{ob.name}: length {length:.6g} over frames {rng[0]:g}..{rng[1]:g} at "
-                     f"{rate * scene_fps(scene):.6g} per second, {note}")
+                     f"{speed} per second, {note}")
     return "Re-timed to constant speed: " + "; ".join(parts)
 
 

@@ -4,8 +4,13 @@ mode (hemisphere-continuous quaternions, continuous Euler angles, or continuous 
 angle), replacing its rotation keys between the first and the last key.
 
 Keys are read as orientations (``read_keys.rotation_keys``: any rotation mode, made
-hemisphere-consistent), so a key stored as -q or an Euler key 360 degrees off turns
-the short way. By default the spline passes through every key at its frame.
+hemisphere-consistent), so a quaternion key stored as -q turns the short way. Euler
+keys are the animator's values: by default the result passes through each keyed Euler
+value at its key and turns as many whole times between keys as the keys play
+(``core.turns``); ``shortest_turns`` turns the short way instead (Blender's
+Discontinuity (Euler) Filter, then smooth). By default the spline passes through every
+key at its frame. Components without keys keep their value and are written back only
+when the result moves them.
 """
 
 from __future__ import annotations
@@ -20,13 +25,17 @@ from .ops_common import (
     check_editable,
     check_frame_span,
     fit_sparse,
-    key_frames,
     rotation_channel_values,
     selected_others,
 )
+from .ops_retime import sparse_warning, whole_key_frames
+from .read_keys import COMPONENTS
 from .write import ChannelKeys, validate, write_channels
 
 FD_STEP = 1e-3  # frames: central differences of Euler / axis-angle slopes for sparse keys
+
+
+KEY_MATCH = 1e-5  # radians: a written Euler value at a key frame this close to the keyed one is that value
 
 
 def rotation_curve(method: str, frames: np.ndarray, quats: np.ndarray, constant_angular_speed: bool = False):
@@ -43,36 +52,93 @@ def rotation_curve(method: str, frames: np.ndarray, quats: np.ndarray, constant_
         raise SplineMotionError(f"{method.replace('_', ' ').title()} cannot use these keys: {err}") from None
 
 
-def _values(ob, curve, t: np.ndarray, reference) -> tuple[str, np.ndarray]:
-    """Channel name and values in the object's rotation mode at frames t (sorted)."""
-    q = curve(t)
-    return rotation_channel_values(ob, q, reference)
+def _segment_samples(frames: np.ndarray, per_segment: int) -> np.ndarray:
+    """(m, s) frames from each key to the next (both included), s = per_segment."""
+    u = np.linspace(0.0, 1.0, per_segment)
+    t = frames[:-1, None] + u[None] * np.diff(frames)[:, None]
+    t[:, -1] = frames[1:]
+    return t
+
+
+def _samples_per_segment(euler: np.ndarray) -> int:
+    """Enough samples per segment that the keyed Euler playback turns less than pi / 8
+    between samples (the angular speed is at most the sum of the channel rates)."""
+    widest = float(np.abs(np.diff(euler, axis=0)).sum(axis=1).max())
+    return int(min(16 + np.ceil(8.0 * widest / np.pi), 4096))
+
+
+def _with_turns(ob, method: str, curve, frames: np.ndarray, evaluators, euler: np.ndarray):
+    """``curve`` with the whole extra turns that the Euler keys play between keys
+    (``core.turns``); ``curve`` itself when the keys turn less than that."""
+    from ..core.euler import from_euler
+    from ..core.rotation_methods import rotation_curve as core_rotation_curve
+    from ..core.turns import WithTurns, extra_turns
+
+    t = _segment_samples(frames, _samples_per_segment(euler))
+    playback = from_euler(np.stack([e(t) for e in evaluators], axis=-1), ob.rotation_mode)
+    k, axes = extra_turns(curve(t.ravel()).reshape(t.shape + (4,)), playback)
+    if not k.any():
+        return curve
+    if method == "BSPLINE":
+        raise SplineMotionError(
+            f"the Euler keys of {ob.name} turn more than half a turn between keys, which B-Spline cannot keep "
+            "(it passes near the keys, not through them): pick a method that passes through the keys, or turn "
+            "on Shortest Turns")
+    return WithTurns(curve, frames, k, axes, lambda times, q: core_rotation_curve(method.lower(), times, q))
 
 
 def _plan(ob, opts) -> tuple[list[ChannelKeys], tuple[float, float], str]:
     from ..core.keyfit import euler_angle_error, quaternion_angle_error
-    from .read_keys import rotation_keys
+    from ..core.rotation_curves import ConstantAngularSpeed
+    from ..core.turns import WithTurns
+    from .read_keys import channel_evaluators, keyed_components, needed_components, rotation_keys, rotation_path
 
     check_editable(ob, opts.new_action)
+    path, size = rotation_path(ob)
+    evaluators = channel_evaluators(ob, path, size)
     frames, quats = rotation_keys(ob)
     frames = np.asarray(frames, dtype=float)
     quats = np.asarray(quats, dtype=float)
     if len(frames) < 2:
         raise SplineMotionError(f"{ob.name} has {len(frames)} rotation key(s); smoothing needs at least two")
-    curve = rotation_curve(opts.method, frames, quats, opts.constant_angular_speed)
     f0, f1 = float(frames[0]), float(frames[-1])
     check_frame_span(f0, f1, "the keyed range")
-    reference = _first_key_value(ob, f0)
+    keyed = np.stack([e(frames) for e in evaluators], axis=1)  # channel values at the keys
+    keep_turns = path == "rotation_euler" and not getattr(opts, "shortest_turns", False)
+    curve = rotation_curve(opts.method, frames, quats)
+    if keep_turns:
+        curve = _with_turns(ob, opts.method, curve, frames, evaluators, keyed)
+    if opts.constant_angular_speed:
+        try:
+            curve = ConstantAngularSpeed(curve)
+        except ValueError as err:
+            raise SplineMotionError(f"{ob.name}: {err}") from None
+    reference = keyed[0] if keep_turns else _first_key_value(ob, f0)
+    # dense samples for continuity (less than pi / 8 between them), on the curve's own pieces
+    dense = _segment_samples(np.asarray(curve.breakpoints, dtype=float),
+                             _samples_per_segment(keyed) if keep_turns else 16).ravel()
+    hit_keys = keep_turns and not opts.constant_angular_speed
+
+    def values(t):
+        t = np.asarray(t, dtype=float)
+        grid = np.unique(np.concatenate([[f0], t, dense]))
+        out = rotation_channel_values(ob, curve(grid), reference)[1][np.searchsorted(grid, t)]
+        if hit_keys:  # the keyed Euler values themselves at their frames (checked, then exact)
+            at = np.isin(t, frames)
+            want = keyed[np.searchsorted(frames, t[at])]
+            off = np.abs(out[at] - want).max() if at.any() else 0.0
+            if off > KEY_MATCH:
+                raise SplineMotionError(
+                    f"the smoothed rotation of {ob.name} cannot keep its keyed Euler values ({np.degrees(off):.3g} "
+                    "degrees off at a key: keys at gimbal lock, or keys that turn about several axes at once); "
+                    "turn on Shortest Turns")
+            out[at] = want
+        return out
+
     if opts.key_mode == "SPARSE":
-        channel = rotation_channel_values(ob, quats[:1])[0]
-        if channel == "rotation_axis_angle":
+        if path == "rotation_axis_angle":
             raise SplineMotionError(f"sparse rotation keys need {ob.name} in Quaternion or Euler rotation mode "
                                     "(not Axis Angle); change its mode or key every N frames")
-
-        def values(t):
-            t = np.asarray(t, dtype=float)
-            grid = np.unique(np.concatenate([[f0], t]))
-            return _values(ob, curve, grid, reference)[1][np.searchsorted(grid, t)]
 
         def slopes(t):
             t = np.asarray(t, dtype=float)
@@ -80,31 +146,38 @@ def _plan(ob, opts) -> tuple[list[ChannelKeys], tuple[float, float], str]:
             v = values(np.concatenate([lo, hi]))
             return (v[t.size:] - v[: t.size]) / (hi - lo)[:, None]
 
-        err = quaternion_angle_error if channel == "rotation_quaternion" else euler_angle_error(ob.rotation_mode)
+        err = quaternion_angle_error if path == "rotation_quaternion" else euler_angle_error(ob.rotation_mode)
         # keys may sit at the original key frames too
         cand = np.unique(np.concatenate([np.arange(np.ceil(f0), np.floor(f1) + 1), frames]))
         fit, more = fit_sparse(f0, f1, values, slopes, opts.tolerance_rotation, err, candidates=cand,
                                what="rotation")
-        keys = [ChannelKeys(channel, i, fit.times, fit.values[:, i], fit.slopes[:, i])
-                for i in range(fit.values.shape[1])]
-        note = "; ".join([f"{len(fit)} sparse keys (max error {np.degrees(fit.max_error):.3g} deg)", *more])
+        warned = sparse_warning(opts, ob, fit, "rotation", np.degrees(fit.max_error), "degrees")
+        times, vals, slope = fit.times, fit.values, fit.slopes
+        note = "; ".join([f"{len(fit)} sparse keys (max error {np.degrees(fit.max_error):.3g} deg)", *more, *warned])
     else:
-        grid = key_frames(f0, f1, opts.key_step)
+        times = whole_key_frames(f0, f1, opts.key_step)
         if not opts.constant_angular_speed:  # hit every key at its own frame, subframe keys included
-            grid = np.unique(np.concatenate([grid, frames]))
-        channel, vals = _values(ob, curve, grid, reference)
-        keys = [ChannelKeys(channel, i, grid, vals[:, i]) for i in range(vals.shape[1])]
-        note = f"{len(grid)} keys"
+            times = np.unique(np.concatenate([times, frames]))
+        vals, slope = values(times), None
+        note = f"{len(times)} keys"
+    static = np.array(getattr(ob, path), dtype=float)
+    write = needed_components(keyed_components(ob, path, size), vals, static)
+    keys = [ChannelKeys(path, i, times, vals[:, i], None if slope is None else slope[:, i]) for i in write]
+    names = COMPONENTS[path]
+    if len(write) < size:
+        note += f"; wrote {', '.join(str(names[i]) for i in write)} (the others do not change)"
+    turned = getattr(curve, "curve", curve)
+    if isinstance(turned, WithTurns):
+        note += f"; kept {int(np.abs(turned.turns).sum())} extra whole turn(s) between keys"
     return keys, (f0, f1), note
 
 
 def _first_key_value(ob, frame: float):
     """The object's stored rotation channel values at ``frame`` (continuity starts there)."""
     from . import anim
+    from .read_keys import rotation_path
 
-    mode = ob.rotation_mode
-    path, size = (("rotation_quaternion", 4) if mode == "QUATERNION" else
-                  ("rotation_axis_angle", 4) if mode == "AXIS_ANGLE" else ("rotation_euler", 3))
+    path, size = rotation_path(ob)
     chans = anim.channels(ob)
     out = np.array(getattr(ob, path), dtype=float)
     if chans is not None:
@@ -128,7 +201,8 @@ def run_smooth(context, scene, objects, opts) -> str:
         parts.append(f"{ob.name} ({keys[0].data_path}, frames {rng[0]:g}..{rng[1]:g}, {note})")
     how = dict((m[0], m[1]) for m in properties.ROTATION_METHODS)[opts.method]
     speed = ", constant angular speed" if opts.constant_angular_speed else ""
-    return f"Smoothed rotation with {how}{speed}: " + "; ".join(parts)
+    turns = ", shortest turns" if getattr(opts, "shortest_turns", False) else ""
+    return f"Smoothed rotation with {how}{speed}{turns}: " + "; ".join(parts)
 
 
 class SPLINE_MOTION_OT_smooth_rotation(SplineMotionOperator, bpy.types.Operator):

@@ -126,6 +126,7 @@ class SPLINE_MOTION_PT_retime(_SubPanel, bpy.types.Panel):
         layout.prop(s, "retime_path_source")
         if s.retime_path_source == "CATMULL_ROM":
             layout.prop(s, "retime_alpha")
+        layout.prop(s, "keep_holds")
         _keys(layout, s, "tolerance_location")
         _button(layout, s, "spline_motion.retime_motion", "Retime Motion", "TIME")
 
@@ -139,6 +140,7 @@ class SPLINE_MOTION_PT_rotation(_SubPanel, bpy.types.Panel):
     def draw_settings(self, layout, s) -> None:
         layout.prop(s, "rotation_method")
         layout.prop(s, "constant_angular_speed")
+        layout.prop(s, "shortest_turns")
         _keys(layout, s, "tolerance_rotation")
         _button(layout, s, "spline_motion.smooth_rotation", "Smooth Rotation", "DRIVER_ROTATIONAL_DIFFERENCE")
 

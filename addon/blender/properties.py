@@ -190,6 +190,12 @@ def retime_props() -> dict:
             name="Alpha", description="Catmull-Rom parameterization: 0 uniform, 0.5 centripetal (no cusps or "
             "self-loops), 1 chordal", default=0.5, min=0.0, max=1.0,
         ),
+        "keep_holds": BoolProperty(
+            name="Keep Holds", description="Keys in a row at the same place stay a hold; each moving stretch "
+            "between holds is re-timed to constant speed within its own frames. Off: one constant speed from "
+            "the first to the last key, through the holds without stopping",
+            default=True,
+        ),
         "key_step": key_props()["key_step"],
         "key_mode": key_props()["key_mode"],
         "tolerance_location": key_props()["tolerance_location"],
@@ -219,6 +225,13 @@ def rotation_props() -> dict:
         "constant_angular_speed": BoolProperty(
             name="Constant Angular Speed", description="Re-time the rotation so that it turns at a constant "
             "angular speed between the first and the last key (the keys are no longer hit at their frames)",
+            default=False,
+        ),
+        "shortest_turns": BoolProperty(
+            name="Shortest Turns", description="Euler keys: turn the short way between keys, as after Blender's "
+            "Discontinuity (Euler) Filter (a key 360 degrees off does not spin). Off: pass through each keyed "
+            "Euler value and turn as many times between keys as the keys say (wheels, turntables). Quaternion "
+            "and axis-angle keys always turn the short way",
             default=False,
         ),
         "key_step": k["key_step"],

@@ -3,7 +3,8 @@
 - ``keyed_values(ob, path)``: the keyed values of every component at the union of
   their key frames (for re-interpolation through a new spline).
 - ``rotation_keys(ob)``: keyed orientations as unit quaternions (w, x, y, z) in any
-  rotation mode; ``location_keys`` and ``scale_keys`` likewise.
+  rotation mode; ``location_keys`` likewise. Components without keys (keys on one
+  channel only) take their current value (``StaticChannel``).
 - ``FCurveEvaluator(fcurve)``: the F-curve exactly as ``fcurve.evaluate`` computes it
   (Bezier keys with the handles Blender computed, linear, constant; extrapolation),
   vectorized over frames. Its Bezier segments are 2-D Bezier curves (frame, value):
@@ -344,34 +345,58 @@ def _components(ob, data_path: str, n_components: int | None) -> int:
         return 1
 
 
-def channel_evaluators(ob, data_path: str, n_components: int | None = None) -> list[FCurveEvaluator]:
-    """One ``FCurveEvaluator`` per component of ``data_path`` on ``ob`` (all must be keyed)."""
+class StaticChannel:
+    """An unkeyed component: its current (static) value at every frame, with the
+    ``FCurveEvaluator`` protocol (no keys: ``co`` is (0, 2))."""
+
+    def __init__(self, value: float):
+        self.value = float(value)
+        self.co = np.zeros((0, 2), np.float32)
+
+    def __call__(self, frames) -> np.ndarray:
+        return np.full(np.shape(frames), self.value)
+
+    def derivative(self, frames) -> np.ndarray:
+        return np.zeros(np.shape(frames))
+
+
+def _static_values(ob, data_path: str, c: int) -> np.ndarray:
+    value = ob.path_resolve(data_path)
+    return np.array(value, dtype=float).reshape(-1) if c > 1 else np.array([float(value)])
+
+
+def keyed_components(ob, data_path: str, n_components: int | None = None) -> list[int]:
+    """Indices of the components of ``data_path`` on ``ob`` that have keys (maybe none)."""
+    c = _components(ob, data_path, n_components)
+    ch = channels(ob)
+    if ch is None:
+        return []
+    fcs = [ch.find(data_path, i) for i in range(c)]
+    return [i for i, fc in enumerate(fcs) if fc is not None and len(fc.keyframe_points)]
+
+
+def channel_evaluators(ob, data_path: str, n_components: int | None = None) -> list:
+    """One evaluator per component of ``data_path`` on ``ob``: ``FCurveEvaluator`` for a
+    keyed component, ``StaticChannel`` (its current value) for one without keys (keys
+    on one channel, e.g. location X only). At least one component must be keyed."""
     c = _components(ob, data_path, n_components)
     ch = channels(ob)
     if ch is None or len(ch) == 0:
         raise SplineMotionError(f"'{ob.name}' has no animation; key its {data_path.replace('_', ' ')} first")
-    fcs = [ch.find(data_path, i) for i in range(c)]
-    have = [i for i, fc in enumerate(fcs) if fc is not None and len(fc.keyframe_points)]
+    have = keyed_components(ob, data_path, c)
     if not have:
         raise SplineMotionError(f"'{ob.name}' has no keys on {data_path}; key it first")
-    if len(have) < c:
-        names = COMPONENTS.get(data_path, [str(i) for i in range(c)])
-        missing = [i for i in range(c) if i not in have]
-        raise SplineMotionError(
-            f"'{ob.name}' has keys on {data_path} {', '.join(names[i] for i in have)} but not on "
-            f"{', '.join(names[i] for i in missing)} (index {', '.join(map(str, missing))}); key every "
-            "component (insert a keyframe on the whole property) and try again"
-        )
-    return [FCurveEvaluator(fc) for fc in fcs]
+    static = _static_values(ob, data_path, c)
+    return [FCurveEvaluator(ch.find(data_path, i)) if i in have else StaticChannel(static[i]) for i in range(c)]
 
 
 def keyed_values(ob, data_path: str, n_components: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Frames (k,) and values (k, c) of ``data_path`` at the union of its key frames.
 
     ``n_components`` defaults to the property's length (1 for a scalar). A component
-    without keys at a frame takes its F-curve's value there (as Blender evaluates it).
-    Raises ``SplineMotionError`` when the object has no animation or a component has
-    no keys.
+    without keys at a frame takes its F-curve's value there (as Blender evaluates it);
+    a component without any keys takes its current value. Raises ``SplineMotionError``
+    when the object has no animation or no component has keys.
     """
     evs = channel_evaluators(ob, data_path, n_components)
     frames = np.unique(np.concatenate([e.co[:, 0] for e in evs])).astype(float)
@@ -383,9 +408,21 @@ def location_keys(ob) -> tuple[np.ndarray, np.ndarray]:
     return keyed_values(ob, "location", 3)
 
 
-def scale_keys(ob) -> tuple[np.ndarray, np.ndarray]:
-    """Frames (k,) and keyed scales (k, 3)."""
-    return keyed_values(ob, "scale", 3)
+def rotation_path(ob) -> tuple[str, int]:
+    """The rotation channel of the object's ``rotation_mode`` and its size."""
+    mode = ob.rotation_mode
+    if mode == "QUATERNION":
+        return "rotation_quaternion", 4
+    if mode == "AXIS_ANGLE":
+        return "rotation_axis_angle", 4
+    return "rotation_euler", 3
+
+
+def needed_components(keyed: list[int], values: np.ndarray, static: np.ndarray, tol: float = 1e-7) -> list[int]:
+    """Components to write back: the keyed ones, and those whose new values (n, c) leave
+    their static value (c,) by more than ``tol`` anywhere."""
+    moves = np.abs(np.asarray(values) - np.asarray(static)[None]).max(axis=0) > tol
+    return [i for i in range(len(static)) if i in keyed or moves[i]]
 
 
 # ---------------------------------------------------------------- rotations
