@@ -104,7 +104,8 @@ def test_euler_object_gets_continuous_euler(scene):
         ob.rotation_euler = e
         ob.keyframe_insert("rotation_euler", frame=f)
     select([ob])
-    assert bpy.ops.spline_motion.smooth_rotation(method="SQUAD") == {"FINISHED"}
+    # Shortest Turns: Z -170 -> 143 degrees turns 47 the short way, not 313 as the keys play
+    assert bpy.ops.spline_motion.smooth_rotation(method="SQUAD", shortest_turns=True) == {"FINISHED"}
     frames = np.arange(KEY_FRAMES[0], KEY_FRAMES[-1] + 1)
     got = world_quats(scene, ob, frames)
     for f, e in zip(KEY_FRAMES, eulers):

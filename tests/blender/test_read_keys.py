@@ -229,8 +229,12 @@ def test_bad_input_messages_and_scene_unchanged(scene):
         ob.keyframe_insert("rotation_euler", index=2, frame=f)
     state = (ob.rotation_euler[:], ob.location[:], [(fc.data_path, fc.array_index, len(fc.keyframe_points))
                                                     for fc in channels(ob)])
-    with pytest.raises(SplineMotionError, match=r"not on Y \(index 1\)"):
-        rotation_keys(ob)
+    ob.rotation_euler[1] = 0.25  # not keyed: its static value (keys on some channels are fine)
+    frames, q = rotation_keys(ob)
+    want = np.array(Euler((ob.rotation_euler[0], 0.25, ob.rotation_euler[2]), "XYZ").to_quaternion())
+    assert np.allclose(np.abs(q @ want), 1.0, atol=1e-6)
+    state = (ob.rotation_euler[:], ob.location[:], [(fc.data_path, fc.array_index, len(fc.keyframe_points))
+                                                    for fc in channels(ob)])
     with pytest.raises(SplineMotionError, match="no keys on location"):
         location_keys(ob)
     with pytest.raises(SplineMotionError, match="no property"):
