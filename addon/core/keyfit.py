@@ -13,8 +13,10 @@ a segment's error depends only on its two end keys. The fitter
    bisection, vectorized over the blocks), and redoes windows across the block ends:
    the fewest keys when shortening a segment never raises its error, within about one
    key per block otherwise;
-3. where integer keys cannot follow (a tight turn taken fast), refits just those spans
-   with sub-frame keys; a last refine and merge pass catches any segment left over.
+3. a last refine and merge pass catches any segment left over. Where keys on whole
+   frames cannot follow the motion within tol (a tight turn taken fast), the result
+   has a key on every frame there and says its largest error: never more keys than
+   allowed key times (frames), so a sparse bake never writes more than a dense one.
 
 Errors are measured on the keys and handles rounded to float32, as an F-curve stores
 them, plus a per-sample room for Blender's own float32 arithmetic.
@@ -44,7 +46,6 @@ ErrorFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 _MAX_ROUNDS = 200
 _BLOCK = 64  # segments per block in the greedy sweep: larger is closer to optimal (more rounds, same samples)
 _WINDOW = 16  # keys on each side of a block end that the second sweep redoes
-_SUBFRAME_MARGIN = 2.0  # frames around a segment integer keys cannot fit where sub-frame keys may go
 _BLENDER_ULPS = 3.0  # float32 steps (of the largest value) Blender's evaluation may differ from exact
 _MAX_PIECES = 64  # at most this many pieces per bad segment in one refinement round
 
@@ -465,13 +466,10 @@ def fit_keys(
     tol: float,
     error_fn: ErrorFn | None = None,
     samples_per_frame: int = 8,
-    min_spacing: float = 1.0,
     candidates=None,
-    any_frame: bool = False,
     float32: bool = True,
     breaks=None,
     left_slope_fn: Callable[[np.ndarray], np.ndarray] | None = None,
-    subframe: bool = True,
     margin: float | None = None,
 ) -> FittedKeys:
     """Few Bezier keys over frames [t0, t1] that follow a motion within ``tol``.
@@ -483,20 +481,14 @@ def fit_keys(
     ``euler_angle_error(order)`` (c = 3, radians); tol is then in radians.
 
     The error is checked at ``samples_per_frame`` samples per frame over the whole
-    range. Keys sit at integer frames (plus t0 and t1) by default; ``any_frame``
-    allows any check-grid time; ``candidates`` gives the allowed key times
-    explicitly (t0 and t1 are always keys). Keys are at least ``min_spacing`` frames
-    apart. With ``float32`` (default) the error is measured on the keys and handles
-    rounded to float32, as an F-curve stores them.
+    range. Keys sit at integer frames (plus t0 and t1) by default; ``candidates``
+    gives the allowed key times explicitly (t0 and t1 are always keys). With
+    ``float32`` (default) the error is measured on the keys and handles rounded to
+    float32, as an F-curve stores them.
 
     ``breaks``: frames inside the range where the motion's derivative jumps (a
     slerp's keys, a path's corners); each becomes a key, with the slope from the
     left given by ``left_slope_fn(times)`` (default ``slope_fn``) on its left handle.
-
-    ``subframe`` (default): where keys on integer frames cannot follow the motion
-    within tol (a tight turn taken fast), keys may also sit between frames there, on
-    the check grid, down to 2 / samples_per_frame apart (not with ``candidates`` or
-    ``any_frame``, which say where keys may go).
 
     ``margin``: room left below tol at every check sample for the float32 arithmetic
     of Blender's own evaluation (measured: up to 2.5 float32 steps of the values);
@@ -504,7 +496,9 @@ def fit_keys(
     the sample's largest value; else 0.
 
     When no set of allowed keys meets tol (a motion faster than the key spacing can
-    follow), the result has ``within_tolerance`` False and says its ``max_error``.
+    follow), the result has a key at every allowed time there, ``within_tolerance``
+    False, and says its ``max_error`` (the largest error between keys): never more keys
+    than allowed times.
     """
     t0, t1 = float(t0), float(t1)
     if not (np.isfinite(t0) and np.isfinite(t1)):
@@ -517,9 +511,7 @@ def fit_keys(
     if int(samples_per_frame) != samples_per_frame or samples_per_frame < 1:
         raise ValueError(f"samples_per_frame must be an integer >= 1, got {samples_per_frame}")
     samples_per_frame = int(samples_per_frame)
-    min_spacing = float(min_spacing)
-    if not (np.isfinite(min_spacing) and min_spacing > 0):
-        raise ValueError(f"min_spacing must be a positive number of frames, got {min_spacing}")
+    min_spacing = 1.0  # frames between keys, at least
     error_fn = distance_error if error_fn is None else error_fn
     float32 = bool(float32)
 
@@ -532,8 +524,6 @@ def fit_keys(
     uniform = check_grid(t0, t1, samples_per_frame)
     if candidates is not None:
         cand = _frames_inside(candidates, t0, t1, "candidates", strict=False)
-    elif any_frame:
-        cand = uniform
     else:
         cand = np.arange(np.ceil(t0), np.floor(t1) + 1.0)
     cand = np.unique(np.concatenate([[t0, t1], cand, brk]))
@@ -569,35 +559,8 @@ def fit_keys(
             f"{np.abs(exact[i]).max():.3g} in size: F-curves cannot hold them closer; raise tol (or give margin)"
         )
     prob.room = room
-    aim = tol
-    keys, seg_err = _solve(prob, fixed, aim, min_spacing)
+    keys, seg_err = _solve(prob, fixed, tol, min_spacing)
 
-    if subframe and candidates is None and not any_frame and (seg_err > aim).any():
-        # integer keys cannot follow the motion in places: allow check-grid times there
-        bad = np.flatnonzero(seg_err > aim)
-        lo = prob.cand_t[keys[bad]] - _SUBFRAME_MARGIN
-        hi = prob.cand_t[keys[bad + 1]] + _SUBFRAME_MARGIN
-        inside = np.searchsorted(lo, grid, side="right") > np.searchsorted(hi, grid, side="left")
-        cand_grid2 = np.union1d(cand_grid, np.flatnonzero(inside))
-        extra = ~np.isin(cand_grid2, cand_grid)
-        old = np.searchsorted(cand_grid, cand_grid2[~extra])
-        slopes2 = np.empty((cand_grid2.size, slopes.shape[1]))
-        slopes2[~extra] = slopes[old]
-        slopes2[extra] = _as_channels(slope_fn(grid[cand_grid2[extra]]), int(extra.sum()), "slope_fn")
-        slopes_left2 = slopes2
-        if slopes_left is not slopes:
-            slopes_left2 = slopes2.copy()
-            slopes_left2[~extra] = slopes_left[old]
-        prob2 = _Problem(grid, exact, cand_grid2, slopes2, slopes_left2, error_fn, float32)
-        prob2.room = room
-        # keys outside those spans stay as they are: only the spans are fitted again
-        keep = cand_grid[np.concatenate([fixed, keys[~inside[cand_grid[keys]]]])]
-        fixed2 = np.unique(np.searchsorted(cand_grid2, keep))
-        fixed2 = fixed2[(fixed2 > 0) & (fixed2 < cand_grid2.size - 1)]
-        # at least two check steps apart, so that every segment has a check sample inside
-        keys2, seg_err2 = _solve(prob2, fixed2, aim, min(min_spacing, 2.0 / samples_per_frame))
-        if seg_err2.max() < seg_err.max():
-            prob, keys, seg_err = prob2, keys2, seg_err2
 
     max_error = float(prob.segment_errors(keys[:-1], keys[1:], room=False).max())
     left_out = None if prob.cand_sl is prob.cand_s else prob.cand_sl[keys]

@@ -630,7 +630,7 @@ def test_sparse_bake_stays_within_tolerance(scene):
     bpy.context.view_layer.update()  # matrix_world of the transformed path
     oracle = NurbsOracle(path)
     arc = Arc(oracle)
-    tol, rtol = 1e-4, math.radians(0.01)
+    tol, rtol = 1e-3, math.radians(0.05)  # within reach of keys on whole frames (a key a frame at most)
     select([mover, path], path)
     assert bpy.ops.spline_motion.bake_along_curve(key_mode="SPARSE", tolerance_location=tol, tolerance_rotation=rtol,
                                                   orientation="FOLLOW", ease_in=20, ease_out=30) == {"FINISHED"}

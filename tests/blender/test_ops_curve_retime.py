@@ -147,19 +147,40 @@ def test_retime_along_the_fcurves_as_they_are(scene):
     assert np.abs(s - want).max() < 2e-4 * cum[-1]
 
 
-def test_sparse_retime_within_tolerance(scene):
-    ob = keyed(scene)
+def _sparse_retime_error(scene, ob, tol):
     f0, f1 = min(KEYS), max(KEYS)
     select([ob])
-    tol = 1e-4
     assert bpy.ops.spline_motion.retime_motion(key_mode="SPARSE", tolerance_location=tol) == {"FINISHED"}
     fcs = [anim.channels(ob).find("location", i) for i in range(3)]
-    # curvature jumps at the Catmull-Rom joints (C1 only) need keys close together there
-    assert len(fcs[0].keyframe_points) < (f1 - f0) / 2
-    t = np.linspace(f0, f1, 2 * (f1 - f0) + 1)
+    t = np.linspace(f0, f1, 8 * (f1 - f0) + 1)
     got = np.array([[fc.evaluate(x) for fc in fcs] for x in t])
     unit = splines.UnitSpeedAdapter(splines.CatmullRom(np.array(list(KEYS.values())), alpha=0.5))
     length = unit.grid[-1]
     s = np.minimum((t - f0) / (f1 - f0) * length, length * (1 - 1e-12))
     want = np.array([unit.evaluate(x) for x in s])
-    assert np.linalg.norm(got - want, axis=1).max() <= tol * 1.05
+    frames = np.array([kp.co[0] for kp in fcs[0].keyframe_points])
+    return np.linalg.norm(got - want, axis=1).max(), frames
+
+
+def test_sparse_retime_within_tolerance(scene):
+    ob = keyed(scene)
+    f0, f1 = min(KEYS), max(KEYS)
+    tol = 1e-3
+    err, frames = _sparse_retime_error(scene, ob, tol)
+    assert len(frames) < (f1 - f0) / 3
+    assert err <= tol * 1.05
+
+
+def test_sparse_retime_never_more_keys_than_frames(scene, capfd):
+    """A tolerance whole-frame keys cannot meet at the Catmull-Rom joints (curvature
+    jumps): a key on every frame there, never more than the frames, and a WARNING that
+    says the largest error, which Blender shows."""
+    ob = keyed(scene)
+    f0, f1 = min(KEYS), max(KEYS)
+    err, frames = _sparse_retime_error(scene, ob, 2e-5)
+    assert len(frames) <= f1 - f0 + 1 and np.array_equal(frames, np.round(frames))
+    out = capfd.readouterr().out
+    import re
+
+    said = float(re.search(r"Warning: .*largest error between frames is ([0-9.e+-]+) scene units", out).group(1))
+    assert err > 2e-5 and abs(err - said) <= 0.05 * said + 1e-6

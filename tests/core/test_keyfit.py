@@ -161,31 +161,33 @@ def test_key_counts_fall_as_tol_grows(make):
     assert counts[0] > 2 * counts[-1], counts
 
 
-def test_any_frame_and_candidates_and_spacing():
+def test_candidates():
     v, s = sine(1.0, 37.0)
-    fk = fit_keys(0.3, 100.7, v, s, 1e-4, any_frame=True, min_spacing=2.0, float32=False)
-    assert fk.times[0] == 0.3 and fk.times[-1] == 100.7
-    assert np.diff(fk.times).min() >= 2.0 - 1e-9
-    assert not np.all(fk.times[1:-1] == np.round(fk.times[1:-1])), "any_frame lets keys leave integer frames"
-    assert hermite_max_error(fk, v, 0.3, 100.7) <= 1e-4 * 1.02
     allowed = np.arange(0, 101, 5.0)
     fc = fit_keys(0, 100, v, s, 1e-2, candidates=allowed)
     assert set(fc.times) <= set(allowed)
+    fk = fit_keys(0.3, 100.7, v, s, 1e-4, float32=False)
+    assert fk.times[0] == 0.3 and fk.times[-1] == 100.7
+    assert np.array_equal(fk.times[1:-1], np.round(fk.times[1:-1])), "keys sit on whole frames inside"
+    assert hermite_max_error(fk, v, 0.3, 100.7) <= 1e-4 * 1.02
 
 
 def test_unreachable_tolerance_is_reported():
+    """Never more keys than frames: where whole-frame keys cannot follow, one key a frame
+    (exact values and slopes) and the largest error between frames, measured here."""
     v, s = sine(1.0, 4.0)  # a period of 4 frames: integer keys cannot follow within 1e-6
-    fk = fit_keys(0, 40, v, s, 1e-6, subframe=False)
+    fk = fit_keys(0, 40, v, s, 1e-6)
     assert not fk.within_tolerance and fk.max_error > 1e-6
-    assert len(fk) == 41  # every frame tried
-    assert hermite_max_error(fk, v, 0, 40) > 1e-6
-    v, s = sine(1.0, 0.3)  # faster than keys 1/8 frame apart can follow
+    assert np.array_equal(fk.times, np.arange(41.0))  # every frame, no more
+    assert np.allclose(fk.values, v(fk.times)) and np.allclose(fk.slopes, s(fk.times))
+    assert abs(hermite_max_error(fk, v, 0, 40) - fk.max_error) < 1e-3 * fk.max_error + 1e-7
+    v, s = sine(1.0, 0.3)  # faster than any key spacing can follow
     fk = fit_keys(0, 10, v, s, 1e-6)
-    assert not fk.within_tolerance and fk.max_error > 1e-6
+    assert not fk.within_tolerance and fk.max_error > 1e-6 and len(fk) == 11
 
 
-def test_subframe_keys_only_where_integer_keys_cannot_follow():
-    # slow sine with a fast wiggle in frames 40..44: sub-frame keys go there only
+def test_a_fast_wiggle_gets_a_key_a_frame_only_there():
+    # slow sine with a fast wiggle in frames 40..44: keys on every frame go there only
     def v(t):
         return (np.sin(t / 20) + 0.05 * np.exp(-((t - 42) / 1.2) ** 2))[:, None]
 
@@ -193,13 +195,12 @@ def test_subframe_keys_only_where_integer_keys_cannot_follow():
         return (np.cos(t / 20) / 20 - 0.05 * np.exp(-((t - 42) / 1.2) ** 2) * 2 * (t - 42) / 1.44)[:, None]
 
     tol = 1e-5
-    assert not fit_keys(0, 100, v, s, tol, subframe=False, float32=False).within_tolerance
     fk = fit_keys(0, 100, v, s, tol, float32=False)
-    assert fk.within_tolerance
-    assert hermite_max_error(fk, v, 0, 100) <= tol * (1 + 1e-9)
-    off_frame = fk.times[fk.times != np.round(fk.times)]
-    assert off_frame.size and off_frame.min() > 42 - 1.2 * 4 - 2 and off_frame.max() < 42 + 1.2 * 4 + 2
-    assert np.diff(fk.times).min() >= 2 / 8 - 1e-9
+    assert not fk.within_tolerance and len(fk) <= 101
+    assert np.array_equal(fk.times, np.round(fk.times))
+    gaps = np.diff(fk.times)
+    assert (gaps[(fk.times[:-1] > 38) & (fk.times[:-1] < 46)] == 1).any()
+    assert gaps.max() > 3  # sparse away from the wiggle
 
 
 def test_float32_model_matches_independent_bezier():
@@ -348,7 +349,6 @@ def test_single_frame_range():
         ({"tol": float("nan")}, "tol must be a positive"),
         ({"samples_per_frame": 0}, "samples_per_frame"),
         ({"samples_per_frame": 2.5}, "samples_per_frame"),
-        ({"min_spacing": 0.0}, "min_spacing"),
         ({"candidates": [5, 500]}, "candidates must lie"),
         ({"t1": float("inf")}, "finite"),
         ({"value_fn": lambda t: np.full((t.size, 2), np.nan)}, "NaN"),
@@ -393,7 +393,7 @@ def test_breaks_take_corners_exactly():
     assert np.allclose(fk.incoming_slopes[1:], dirs) and np.allclose(fk.slopes[:-1], dirs)
     left, right = fk.handles()
     assert np.allclose((fk.values[1:] - left[1:, :, 1]) / (fk.times[1:, None] - left[1:, :, 0]), dirs)
-    without = fit_keys(times[0], times[-1], v, s, 1e-6, float32=False, subframe=False)
+    without = fit_keys(times[0], times[-1], v, s, 1e-6, float32=False)
     assert not without.within_tolerance  # integer keys cannot turn a corner
 
 
@@ -432,10 +432,10 @@ def test_euler_rates_against_closed_form(order):
     assert np.allclose(euler_rates(e(t), omega, order), de, atol=1e-8)
 
 
-def test_min_spacing_holds_next_to_breaks_and_subframe_keys():
+def test_tight_turns_next_to_breaks_stay_on_whole_frames():
     """A path with tight turns near its joints, taken with ease in/out: joints are breaks
-    at non-integer frames and sub-frame keys are needed; no two keys come closer than
-    2/8 frame (F-curve handles at 1/3 of a tiny spacing would round badly)."""
+    at non-integer frames; the other keys stay on whole frames at least a frame apart, never
+    more than one a frame, and the fit says its largest error (measured here)."""
     from addon.core.arclength import ArcLengthCurve
     from addon.core.speed_profiles import EaseInOut
 
@@ -456,8 +456,9 @@ def test_min_spacing_holds_next_to_breaks_and_subframe_keys():
         return alc.derivative(prof.distance(t), 1) * prof.speed(t)[:, None]
 
     fk = fit_keys(1, 250, v, s, 1e-4, breaks=joints)
-    assert fk.within_tolerance
     assert set(np.round(joints, 9)) <= set(np.round(fk.times, 9))
-    assert (fk.times != np.round(fk.times)).sum() > joints.size  # sub-frame keys beyond the joints
-    assert np.diff(fk.times).min() >= 2 / 8 - 1e-9
-    assert hermite_max_error(fk, v, 1, 250) <= 1e-4
+    off = fk.times[fk.times != np.round(fk.times)]
+    assert set(np.round(off, 9)) <= set(np.round(joints, 9))  # only the joints leave whole frames
+    assert len(fk) <= 250 + joints.size
+    assert not fk.within_tolerance
+    assert abs(hermite_max_error(fk, v, 1, 250) - fk.max_error) <= 0.02 * fk.max_error
