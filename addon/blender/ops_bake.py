@@ -137,7 +137,7 @@ def _timing(opts, length: float, fps: float, f0: int, f1: int, cyclic: bool):
     return profile, loop, notes
 
 
-def _orientation_fn(path, opts):
+def _orientation_fn(path, opts, scene):
     """World orientation (n, 3, 3) at curve parameters along the path, or None."""
     if opts.orientation == "NONE":
         return None
@@ -151,7 +151,8 @@ def _orientation_fn(path, opts):
     bank = opts.orientation == "BANK"
     try:
         return core_frames.path_orientation(path.curve, forward=forward, up=up, tilt=tilt,
-                                            bank=opts.bank_factor if bank else 0.0, bank_max=opts.bank_max)
+                                            bank=opts.bank_factor if bank else 0.0, bank_max=opts.bank_max,
+                                            gravity=core_frames.gravity(scene.unit_settings.scale_length))
     except ValueError as err:
         raise SplineMotionError(f"cannot orient along {path.source}: {err}") from None
 
@@ -171,7 +172,7 @@ def plan_motion(context, scene, path_ob, opts) -> PathMotion:
         raise SplineMotionError(f"{path.source} has zero length: move its points apart")
     profile, wrap, notes = _timing(opts, table.length, scene_fps(scene), f0, f1, path.cyclic)
     motion = PathMotion(path, table, f0, f1, profile, wrap, opts, notes=notes)
-    orient = _orientation_fn(path, opts)
+    orient = _orientation_fn(path, opts, scene)
     if orient is not None:
         fps = scene_fps(scene)
 

@@ -25,7 +25,7 @@ from math import radians
 
 import numpy as np
 
-from .quaternion import as_quaternions, cumulative_product, from_matrix, make_continuous, multiply, rotate, to_matrix
+from .quaternion import cumulative_product, from_matrix, make_continuous, multiply, rotate, to_matrix
 from .validation import as_parameters, check_finite
 
 __all__ = [
@@ -42,6 +42,29 @@ __all__ = [
 AXES = ("X", "Y", "Z", "-X", "-Y", "-Z")
 UP_MODES = ("minimal", "world")
 GRAVITY = 9.80665  # standard gravity, m/s^2
+BANK_KNEE = 0.8  # the bank follows the physical roll exactly up to this fraction of bank_max
+
+
+def gravity(unit_scale: float = 1.0) -> float:
+    """Standard gravity in scene units per second squared, for a scene whose unit is
+    ``unit_scale`` metres (Blender's Unit Scale, ``scene.unit_settings.scale_length``)."""
+    if not (np.isfinite(unit_scale) and unit_scale > 0):
+        raise ValueError(f"the unit scale must be a positive number of metres, got {unit_scale}")
+    return GRAVITY / float(unit_scale)
+
+
+def soft_limit(angle, limit: float, knee: float = BANK_KNEE) -> np.ndarray:
+    """``angle`` (radians) itself up to ``knee * limit`` in size, then bending smoothly
+    (C2, tanh) toward ``limit``, never reaching it: the bank's saturation."""
+    a = np.asarray(angle, dtype=float)
+    if limit <= 0:
+        return np.zeros_like(a)
+    k = knee * limit
+    room = limit - k
+    big = np.abs(a) > k
+    out = a.copy()
+    out[big] = np.sign(a[big]) * (k + room * np.tanh((np.abs(a[big]) - k) / room))
+    return out
 
 
 def axis_vector(name: str) -> np.ndarray:
@@ -255,21 +278,10 @@ class PathFrames:
         from .piecewise import PiecewiseBezier
 
         c = self.curve
-        if not (isinstance(c, PiecewiseBezier) and not c.is_rational and type(c).__call__ is PiecewiseBezier.__call__
-                and type(c).derivative is PiecewiseBezier.derivative):
-            return self._points(t), np.asarray(c.derivative(t), dtype=float)
-        seg, u = c.segment_index(t)
-        coef = c._coefficients(0)  # monomial coefficients, highest power first, each (m, 3)
-        uu = u[:, None]
-        p = np.take(coef[0], seg, axis=0)
-        d = np.zeros_like(p)
-        for k in coef[1:]:
-            d *= uu
-            d += p
-            p *= uu
-            p += np.take(k, seg, axis=0)
-        d *= np.take(c._inv_h, seg)[:, None]
-        return p, d
+        if isinstance(c, PiecewiseBezier) and type(c).__call__ is PiecewiseBezier.__call__ \
+                and type(c).derivative is PiecewiseBezier.derivative:
+            return c.point_and_derivative(t)
+        return self._points(t), np.asarray(c.derivative(t), dtype=float)
 
     def tangents(self, t, derivative: np.ndarray | None = None) -> np.ndarray:
         """Unit tangents (..., 3); where the derivative vanishes, the chord direction across t
@@ -332,15 +344,6 @@ class PathFrames:
         t = self._wrap(as_parameters(t))
         i = np.clip(np.searchsorted(self.grid, t, side="right") - 1, 0, self.grid.size - 2)
         return self._s[i] + np.linalg.norm(self._points(t) - self._x[i], axis=-1)
-
-
-def _roll(angle: np.ndarray) -> np.ndarray:
-    """Quaternions of rotations by ``angle`` about e_x (the frame's tangent, right-handed)."""
-    angle = np.asarray(angle, dtype=float)
-    q = np.zeros(angle.shape + (4,))
-    q[..., 0] = np.cos(0.5 * angle)
-    q[..., 1] = np.sin(0.5 * angle)
-    return q
 
 
 def _gaussian_smooth(values: np.ndarray, s: np.ndarray, sigma: float, cyclic: bool) -> np.ndarray:
@@ -448,7 +451,7 @@ class PathOrientation:
         else:
             kappa = self._lateral_curvature(t, self._base(t))
         raw = np.arctan(self.bank * v * v * kappa / self.gravity)
-        return self.bank_max * np.tanh(raw / self.bank_max)  # soft limit: smooth, never above bank_max
+        return soft_limit(raw, self.bank_max)  # the physical roll up to 80 % of bank_max, then saturating
 
     def quaternions(self, t, speed=None) -> np.ndarray:
         """Object rotations (..., 4) at path parameters t (``speed`` for banking)."""
@@ -479,7 +482,9 @@ def path_orientation(curve, forward: str = "Y", up: str = "Z", tilt=None, bank: 
         callable of the path parameter (a scalar ``PiecewiseBezier``, as curve tilt).
     bank : banking factor; the roll into a turn is atan(bank v^2 kappa / g) (1 = a
         coordinated turn: v the speed in world units per second, kappa the curvature,
-        g = ``gravity``), softly limited to ``bank_max`` (radians) and smoothed along the
+        g = ``gravity`` in scene units per second squared: ``gravity(unit_scale)``),
+        exactly that up to 80 % of ``bank_max`` (radians), then softly limited to it
+        (``soft_limit``), and smoothed along the
         path over ``bank_smoothing`` (a length; default 2 % of the path) so it never snaps.
         Give the speed as ``speed=`` here (number or callable of t) or per call.
     options : up_mode ("minimal": rotation-minimizing, no flips; "world": world up, as
@@ -488,7 +493,3 @@ def path_orientation(curve, forward: str = "Y", up: str = "Z", tilt=None, bank: 
     """
     return PathOrientation(curve, forward, up, tilt, bank, bank_max, **options)
 
-
-def as_orientations(q) -> np.ndarray:
-    """Validated unit quaternions (..., 4) (a helper for callers holding frames)."""
-    return as_quaternions(q, "orientations")

@@ -192,6 +192,24 @@ class PiecewiseBezier:
             pts.append(acc / w[0])
         return pts[order]
 
+    def point_and_derivative(self, t) -> tuple[np.ndarray, np.ndarray]:
+        """curve(t) and curve.derivative(t), each t.shape + (d,), from one segment lookup
+        (polynomial curves: one Horner pass carries the derivative along)."""
+        if self._weights is not None:
+            return self(t), self.derivative(t)
+        seg, u = self.segment_index(t)
+        coef = self._coefficients(0)
+        uu = u[..., None]
+        p = np.take(coef[0], seg, axis=0)
+        d = np.zeros_like(p)
+        for c in coef[1:]:
+            d *= uu
+            d += p
+            p *= uu
+            p += np.take(c, seg, axis=0)
+        d *= np.take(self._inv_h, seg)[..., None]
+        return p, d
+
     def speed(self, t) -> np.ndarray:
         """|C'(t)|, shape t.shape: the integrand of arc length."""
         return np.linalg.norm(self.derivative(t, 1), axis=-1)

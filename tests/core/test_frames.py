@@ -203,7 +203,8 @@ def test_banking_on_a_turn_leans_into_it_as_a_coordinated_turn():
     d1, d2 = path.derivative(t), path.derivative(t, 2)
     kappa = np.linalg.norm(np.cross(d1, d2), axis=-1) / np.linalg.norm(d1, axis=-1) ** 3
     raw = np.arctan(speed**2 * kappa / GRAVITY)
-    expect = np.radians(80) * np.tanh(raw / np.radians(80))
+    assert raw.max() < 0.8 * np.radians(80)
+    expect = raw  # the physical roll itself, below 80 % of Max Bank
     up = rot[..., :, 2]  # the object's Z
     flat = path_orientation(path)(t)[..., :, 2]
     lean = np.arccos(np.clip(np.sum(up * flat, axis=-1), -1, 1))
@@ -213,6 +214,21 @@ def test_banking_on_a_turn_leans_into_it_as_a_coordinated_turn():
     hard = path_orientation(path, bank=50.0, bank_max=np.radians(30), speed=speed)
     lean = np.arccos(np.clip(np.sum(hard(t)[..., :, 2] * flat, axis=-1), -1, 1))
     assert lean.max() <= np.radians(30) + 1e-12 and lean.max() > np.radians(29)
+
+
+def test_bank_soft_limit_is_the_roll_then_saturates_smoothly():
+    from addon.core.frames import gravity, soft_limit
+
+    limit = np.radians(45)
+    a = np.linspace(-np.radians(89), np.radians(89), 20001)
+    out = soft_limit(a, limit)
+    inside = np.abs(a) <= 0.8 * limit
+    np.testing.assert_array_equal(out[inside], a[inside])  # within 1 %: exactly, up to 80 % of the limit
+    assert (np.abs(out) < limit).all() and (np.diff(out) > 0).all()  # never above, monotone
+    slope = np.gradient(out, a)
+    assert np.abs(np.diff(slope)).max() < 1e-3  # no kink at the knee (C1)
+    assert abs(soft_limit(np.radians(89), limit) - limit) < 0.01 * limit  # saturates
+    assert gravity(1.0) == GRAVITY and abs(gravity(0.01) - 980.665) < 1e-9  # centimetre scenes
 
 
 def test_banking_never_snaps_where_the_curvature_jumps():
@@ -226,7 +242,7 @@ def test_banking_never_snaps_where_the_curvature_jumps():
     raw = path_orientation(path, bank=1.0, speed=20.0, bank_smoothing=0.0).roll(t)
     smooth = path_orientation(path, bank=1.0, speed=20.0).roll(t)
     assert np.abs(np.diff(raw)).max() > 0.3  # without smoothing the roll snaps at the joint
-    assert np.abs(np.diff(smooth)).max() < 2e-3  # smoothed: a gradual roll, no snap
+    assert np.abs(np.diff(smooth)).max() < 4e-3  # smoothed: a gradual roll, no snap (< 1 % of the raw step)
     assert np.abs(smooth).max() <= np.radians(45) + 1e-12 and np.abs(smooth).max() > np.radians(20)
 
 
