@@ -38,10 +38,10 @@ def extra_turns(base_q: np.ndarray, playback_q: np.ndarray) -> tuple[np.ndarray,
     residual playback * base^-1 is the identity at both keys; the integral of its angular
     velocity is 2 pi k along the axis.
     """
-    from .quaternion import _log_vec, conjugate, make_continuous
+    from .quaternion import conjugate, make_continuous, to_rotation_vector
 
     resid = make_continuous(multiply(playback_q, conjugate(base_q)), axis=1)
-    steps = 2.0 * _log_vec(multiply(resid[:, 1:], conjugate(resid[:, :-1])))  # world rotation vectors
+    steps = to_rotation_vector(multiply(resid[:, 1:], conjugate(resid[:, :-1])))  # world rotation vectors
     total = steps.sum(axis=1)
     size = np.linalg.norm(total, axis=-1)
     k = np.round(size / TURN).astype(int)
@@ -80,12 +80,10 @@ class WithTurns(RotationCurve):
 
     def _extra(self, t: np.ndarray, seg: np.ndarray, order: int, side: str) -> list[np.ndarray]:
         """Jet of E(t) - E_seg (scalar), from the coaxial spin curve."""
-        from .quaternion import _log_vec, conjugate
+        from .quaternion import conjugate, to_rotation_vector
 
-        q = self._spin(t, side)
-        rel = multiply(conjugate(self._spin_keys[seg]), q)
-        rel = np.where(rel[..., :1] < 0, -rel, rel)
-        out = [2.0 * _log_vec(rel)[..., 2] / self._scale]
+        rel = multiply(conjugate(self._spin_keys[seg]), self._spin(t, side))
+        out = [to_rotation_vector(rel)[..., 2] / self._scale]
         if order >= 1:
             out.append(self._spin.angular_velocity(t, side=side)[..., 2] / self._scale)
         if order >= 2:
