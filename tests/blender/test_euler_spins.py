@@ -24,8 +24,9 @@ def scene(scene):
     return scene
 
 
-def wheel(scene, frames, z_degrees, x_degrees=None, mode="XYZ", interpolation="BEZIER"):
-    """A cylinder from the Add menu keyed on rotation_euler Z only (X too if given)."""
+def wheel(scene, frames, z_degrees, x_degrees=None, mode="XYZ", interpolation="BEZIER", every_channel=False):
+    """A cylinder from the Add menu keyed on rotation_euler Z only (X too if given; all
+    three with ``every_channel``)."""
     bpy.ops.mesh.primitive_cylinder_add()
     ob = bpy.context.active_object
     ob.rotation_mode = mode
@@ -35,6 +36,8 @@ def wheel(scene, frames, z_degrees, x_degrees=None, mode="XYZ", interpolation="B
         if x_degrees is not None:
             ob.rotation_euler[0] = math.radians(x_degrees[i])
             ob.keyframe_insert("rotation_euler", index=0, frame=f)
+        if every_channel:
+            ob.keyframe_insert("rotation_euler", frame=f)
     for fc in anim.channels(ob):
         for kp in fc.keyframe_points:
             kp.interpolation = interpolation
@@ -75,19 +78,21 @@ CASES = [
 ]
 
 
+@pytest.mark.parametrize("every_channel", [True, False])
 @pytest.mark.parametrize("method", ["CATMULL_ROM", "C2", "SQUAD", "SLERP"])
 @pytest.mark.parametrize("frames,z", CASES)
-def test_spins_are_kept(scene, frames, z, method):
-    ob = wheel(scene, frames, z)
+def test_spins_are_kept(scene, frames, z, method, every_channel):
+    ob = wheel(scene, frames, z, every_channel=every_channel)
     want = playback_turn(scene, ob, frames[0], frames[-1])
     assert smooth(ob, method=method) == {"FINISHED"}
     for f, deg in zip(frames, z):  # the keyed Euler values themselves
         assert abs(channel_values(ob, f)[2] - math.radians(deg)) < 1e-5
     got = playback_turn(scene, ob, frames[0], frames[-1])
+    print(f"{method} {z}: keyed {math.degrees(want):.3f} deg played, smoothed {math.degrees(got):.3f}")
     assert abs(got - want) <= 0.01 * want, (math.degrees(got), math.degrees(want))
-    # keys on one channel: only Z was keyed and only Z is written
-    chans = anim.channels(ob)
-    assert chans.find("rotation_euler", 0) is None and chans.find("rotation_euler", 1) is None
+    if not every_channel:  # keys on one channel: only Z was keyed and only Z is written
+        chans = anim.channels(ob)
+        assert chans.find("rotation_euler", 0) is None and chans.find("rotation_euler", 1) is None
 
 
 def test_wheel_turns_evenly_and_does_not_stop(scene):
