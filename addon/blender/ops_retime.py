@@ -99,14 +99,16 @@ def sparse_warning(opts, ob, fit, what: str, error: float, unit: str) -> list[st
 def _check_stepped(ob) -> None:
     """Refuse the F-Curve path on stepped (Constant) location keys: there is no path between them."""
     from . import anim
+    from .read_keys import CONSTANT
 
     chans = anim.channels(ob)
     for i in range(3):
         fc = chans.find("location", i) if chans is not None else None
         if fc is None or len(fc.keyframe_points) < 2:
             continue
-        ipo = [kp.interpolation for kp in fc.keyframe_points][:-1]
-        if all(x == "CONSTANT" for x in ipo):
+        ipo = np.empty(len(fc.keyframe_points), dtype=np.int32)
+        fc.keyframe_points.foreach_get("interpolation", ipo)
+        if (ipo[:-1] == CONSTANT).any():
             raise SplineMotionError(
                 f"{ob.name} has stepped (Constant) location keys: the F-curves jump from key to key and have no "
                 "path between them to re-time; use Path: Through Keys (a spline through the keyed positions)")

@@ -155,3 +155,18 @@ def test_turntable_other_euler_order(scene):
     assert abs(ob.rotation_euler[0] - 0.3) < 1e-7
     assert Euler((0.3, 0, 0)).to_quaternion()  # the static X stays unkeyed
     assert anim.channels(ob).find("rotation_euler", 0) is None
+
+
+def test_cli_keeps_spins_and_shortest_turns_option(scene, tmp_path):
+    from addon.blender import cli
+
+    ob = wheel(scene, (1, 41), (0, 270))
+    ob.name = "Wheel"
+    src = tmp_path / "wheel.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(src))
+    for extra, want in (([], 270.0), (["--shortest-turns"], -90.0)):
+        out = tmp_path / f"out{len(extra)}.blend"
+        assert cli.main(["smooth", str(src), "--objects", "Wheel", "-o", str(out), *extra]) == 0
+        bpy.ops.wm.open_mainfile(filepath=str(out))
+        z = anim.channels(bpy.data.objects["Wheel"]).find("rotation_euler", 2).evaluate(41)
+        assert abs(math.degrees(z) - want) < 1e-3

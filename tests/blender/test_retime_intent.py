@@ -136,3 +136,19 @@ def test_stepped_keys_with_fcurves_say_why(scene):
     with pytest.raises(RuntimeError, match="stepped.*Through Keys"):
         run("retime_motion", ob, path_source="FCURVES")
     assert run("retime_motion", ob, path_source="CATMULL_ROM") == {"FINISHED"}
+
+
+def test_cli_keeps_holds_and_no_holds_option(scene, tmp_path):
+    from addon.blender import cli
+
+    ob = cube()
+    ob.name = "Box"
+    key_location(ob, (1, 40, 80, 120), [(0, 0, 0), (10, 0, 0), (10, 0, 0), (20, 0, 0)])
+    src = tmp_path / "box.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(src))
+    for extra, want in (([], 10.0), (["--no-holds"], 20 * 59 / 119)):
+        out = tmp_path / f"out{len(extra)}.blend"
+        assert cli.main(["retime", str(src), "--objects", "Box", "-o", str(out), *extra]) == 0
+        bpy.ops.wm.open_mainfile(filepath=str(out))
+        x = anim.channels(bpy.data.objects["Box"]).find("location", 0).evaluate(60)
+        assert abs(x - want) < 1e-4
