@@ -28,7 +28,7 @@ FD_STEP = 1e-3  # frames: central differences of rotation slopes for sparse keys
 
 
 # ------------------------------------------------------------------- motion
-def _orientation_fn(path, opts):
+def _orientation_fn(path, opts, scene):
     """World orientation (n, 3, 3) at curve parameters along the path, or None."""
     if opts.orientation == "NONE":
         return None
@@ -42,7 +42,8 @@ def _orientation_fn(path, opts):
     bank = opts.orientation == "BANK"
     try:
         return core_frames.path_orientation(path.curve, forward=forward, up=up, tilt=tilt,
-                                            bank=opts.bank_factor if bank else 0.0, bank_max=opts.bank_max)
+                                            bank=opts.bank_factor if bank else 0.0, bank_max=opts.bank_max,
+                                            gravity=core_frames.gravity(scene.unit_settings.scale_length))
     except ValueError as err:
         raise SplineMotionError(f"cannot orient along {path.source}: {err}") from None
 
@@ -68,7 +69,7 @@ def plan_motion(context, scene, path_ob, opts):
             ease_in=float(opts.ease_in), ease_out=float(opts.ease_out))
     except ValueError as err:
         raise SplineMotionError(str(err)) from None
-    orient = _orientation_fn(path, opts)
+    orient = _orientation_fn(path, opts, scene)
     frames_fn = None
     if orient is not None:
         bank = opts.orientation == "BANK"
