@@ -12,19 +12,22 @@ import bpy
 
 from . import (
     cli,
+    live,
     ops_bake,
     ops_curve,
     ops_measure,
     ops_retime,
     ops_rotation,
     ops_settings,
+    ops_update,
     panel,
     preferences,
     properties,
+    recipes,
 )
 
-_MODULES: list = [properties, preferences, ops_settings, ops_bake, ops_retime, ops_rotation, ops_curve, ops_measure,
-                  panel, cli]
+_MODULES: list = [properties, recipes, preferences, ops_settings, ops_bake, ops_retime, ops_rotation, ops_curve,
+                  ops_measure, ops_update, live, panel, cli]
 
 
 def _classes() -> list:

@@ -6,7 +6,8 @@ The same entry runs with the bpy module: ``python -m addon.blender <command> ...
 - ``bake``: move objects along a curve (``spline_motion.bake_along_curve``);
 - ``retime``: re-time keyed motion to constant speed (``retime_motion``);
 - ``smooth``: smooth keyed rotation (``smooth_rotation``);
-- ``measure``: print length and speed of an object (``measure_motion``), no file written.
+- ``measure``: print length and speed of an object (``measure_motion``), no file written;
+- ``rebake``: re-run the stored bakes whose path changed (``update_bakes``).
 
 Every command takes the input .blend (default: the file Blender has open) and writes
 the result to a new file beside it (``<name>_baked.blend``) unless ``--output`` says
@@ -26,7 +27,7 @@ from types import SimpleNamespace
 
 import bpy
 
-from . import properties
+from . import ops_update, properties
 from .errors import SplineMotionError
 
 PROG = "spline_motion"
@@ -168,6 +169,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--object", required=True, metavar="NAME", help="the object to measure")
     p.add_argument("--samples", type=int, default=1, help="samples per frame (default 1)")
     _frame_args(p)
+    ops_update.add_rebake_parser(sub, _io_args)
     return parser
 
 
@@ -336,7 +338,12 @@ def _cmd_measure(args) -> str:
             f"{m.speeds.mean():.9g} max {m.speeds.max():.9g} (max/min {ratio:.9g})")
 
 
-COMMANDS = {"bake": _cmd_bake, "retime": _cmd_retime, "smooth": _cmd_smooth, "measure": _cmd_measure}
+def _cmd_rebake(args) -> str:
+    return ops_update.cli_rebake(args, sys.modules[__name__])
+
+
+COMMANDS = {"bake": _cmd_bake, "retime": _cmd_retime, "smooth": _cmd_smooth, "measure": _cmd_measure,
+            "rebake": _cmd_rebake}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import bpy
 import numpy as np
 
-from . import properties
+from . import properties, recipes
 from .errors import SplineMotionError
 from .ops_common import (
     SplineMotionOperator,
@@ -313,6 +313,7 @@ def run_bake(context, scene, objects, path_ob, opts, report_progress=None) -> st
     properties or any object with the same attributes); returns the report."""
     plan = plan_bake(context, scene, objects, path_ob, opts, report_progress)
     total = apply_plan(plan, opts)
+    recipes.record(scene, plan, path_ob, opts)  # live bakes: what was done, for update_bakes
     m = plan.motion
     per_frame = getattr(m.profile, "cruise_speed", getattr(m.profile, "speed_value", None))
     names = ", ".join(ob.name for ob in plan.keys)

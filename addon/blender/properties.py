@@ -267,6 +267,13 @@ def _settings_annotations() -> dict:
     ann["measure_samples"] = measure_props()["samples_per_frame"]
     for name in ("alpha", "path_source", "method", "samples_per_frame"):
         ann.pop(name, None)
+    # Live bakes (recipes.py, live.py).
+    ann["auto_update"] = BoolProperty(
+        name="Auto Update",
+        description="Re-bake the objects that follow a path as soon as the path (its points, handles or "
+        "transform) or their parents change; keys edited by hand are kept",
+        default=False,
+    )
     # The last measurement, shown in the panel.
     ann["measured_object"] = StringProperty(name="Measured Object", description="Object of the last measurement")
     for name, text in (("measured_length", "Length travelled over the measured range (scene units)"),

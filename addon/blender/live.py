@@ -1,0 +1,109 @@
+"""Auto update: with ``scene.spline_motion.auto_update`` on, editing a path re-bakes the
+objects that follow it, from a ``depsgraph_update_post`` handler.
+
+The handler does nothing while it runs (its own writes), while paused (``paused()``:
+the CLI), during playback or rendering, or when no ID a recipe depends on (the path
+object and its data, the target and its parents, the scene) is among the depsgraph's
+updates. Otherwise it compares fingerprints and re-bakes only recipes whose inputs
+changed; keys edited by hand are left alone (the panel says so).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import traceback
+
+import bpy
+from bpy.app.handlers import persistent
+
+from . import recipes
+
+_STATE = {"busy": False, "paused": 0}
+
+
+@contextlib.contextmanager
+def paused():
+    """No auto update inside the block."""
+    _STATE["paused"] += 1
+    try:
+        yield
+    finally:
+        _STATE["paused"] -= 1
+
+
+def _playing_or_rendering() -> bool:
+    if bpy.app.is_job_running("RENDER"):
+        return True
+    wm = getattr(bpy.context, "window_manager", None)
+    for win in getattr(wm, "windows", ()):
+        if win.screen is not None and win.screen.is_animation_playing:
+            return True
+    return False
+
+
+def _depends_on(scene, ob) -> set[int]:
+    """Pointers of every ID the recipes of ``ob`` read."""
+    ids = {ob.as_pointer(), scene.as_pointer()}
+    p = ob.parent
+    while p is not None:
+        ids.add(p.as_pointer())
+        p = p.parent
+    for r in ob.spline_motion_bakes:
+        if r.path is not None:
+            ids.add(r.path.as_pointer())
+            if r.path.data is not None:
+                ids.add(r.path.data.as_pointer())
+    return ids
+
+
+def stale_targets(scene, depsgraph) -> list:
+    """Baked objects whose recipes depend on an ID in ``depsgraph.updates`` and whose inputs
+    changed (keys edited by hand excluded)."""
+    changed = {u.id.original.as_pointer() for u in depsgraph.updates}
+    if not changed:
+        return []
+    out = []
+    for ob in recipes.baked_objects(scene):
+        if changed.isdisjoint(_depends_on(scene, ob)):
+            continue
+        if any(recipes.state(scene, ob, r) == recipes.CHANGED for r in ob.spline_motion_bakes):
+            out.append(ob)
+    return out
+
+
+@persistent
+def on_depsgraph_update(scene, depsgraph=None) -> None:
+    """``depsgraph_update_post``: bring the bakes that depend on what changed up to date."""
+    if _STATE["busy"] or _STATE["paused"] or depsgraph is None:
+        return
+    settings = getattr(scene, "spline_motion", None)
+    if settings is None or not settings.auto_update or _playing_or_rendering():
+        return
+    _STATE["busy"] = True
+    try:
+        targets = stale_targets(scene, depsgraph)
+        if targets:
+            from .ops_update import update_bakes
+
+            for o in update_bakes(bpy.context, scene, targets):
+                if o.status in {"updated", "failed"}:
+                    print(f"Spline Motion auto update: {o.line()}")
+    except Exception:  # a handler must never break Blender's update
+        traceback.print_exc()
+    finally:
+        _STATE["busy"] = False
+
+
+def register_extra() -> None:
+    handlers = bpy.app.handlers.depsgraph_update_post
+    for h in [h for h in handlers if getattr(h, "__name__", "") == on_depsgraph_update.__name__
+              and getattr(h, "__module__", "") == __name__]:
+        handlers.remove(h)
+    handlers.append(on_depsgraph_update)
+
+
+def unregister_extra() -> None:
+    handlers = bpy.app.handlers.depsgraph_update_post
+    for h in [h for h in handlers if h is on_depsgraph_update or (
+            getattr(h, "__name__", "") == on_depsgraph_update.__name__ and getattr(h, "__module__", "") == __name__)]:
+        handlers.remove(h)

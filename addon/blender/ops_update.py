@@ -1,0 +1,204 @@
+"""Live bakes: ``spline_motion.update_bakes`` re-runs the stored recipes whose inputs changed.
+
+Each stale recipe is re-baked through the bake pipeline (``ops_bake.run_bake``) with its
+stored options, the objects baked together re-baked together in their original order.
+Up-to-date recipes are not touched (their keys stay bit-for-bit); keys edited by hand are
+skipped with a warning unless ``force``. Also here: Select Path and Forget for the panel,
+and the ``rebake`` command of the CLI.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import bpy
+from bpy.props import BoolProperty, EnumProperty, IntProperty
+
+from . import recipes
+from .ops_common import USER_ERRORS, SplineMotionOperator
+
+
+@dataclass
+class Outcome:
+    """What an update did to one target: ``status`` is one of updated / up to date /
+    skipped (edited by hand) / skipped (path missing) / failed; ``detail`` says why."""
+
+    name: str
+    status: str
+    detail: str = ""
+
+    def line(self) -> str:
+        return f"{self.name}: {self.status}" + (f" ({self.detail})" if self.detail else "")
+
+
+def update_bakes(context, scene, objects=None, force: bool = False) -> list[Outcome]:
+    """Re-run the stale recipes of ``objects`` (default: every baked object of ``scene``).
+
+    force : also re-bake recipes that are up to date or whose keys were edited by hand.
+    Returns one ``Outcome`` per recipe, in object-name order. A bake that fails leaves
+    its objects as they were (the pipeline plans before it writes)."""
+    from .ops_bake import run_bake
+
+    obs = recipes.baked_objects(scene) if objects is None else [ob for ob in objects if len(ob.spline_motion_bakes)]
+    outcomes, groups = [], {}
+    for ob in sorted(obs, key=lambda o: o.name):
+        for r in ob.spline_motion_bakes:
+            st = recipes.state(scene, ob, r)
+            if st == recipes.NO_PATH:
+                outcomes.append(Outcome(ob.name, "skipped", "its path is no longer in the scene"))
+            elif st == recipes.EDITED and not force:
+                outcomes.append(Outcome(ob.name, "skipped", "edited by hand; force re-bakes it"))
+            elif st == recipes.UP_TO_DATE and not force:
+                outcomes.append(Outcome(ob.name, "up to date"))
+            else:
+                groups.setdefault(r.bake_id, []).append((r.order, ob.name, ob, r))
+    for bake_id, members in groups.items():
+        members.sort(key=lambda m: (m[0], m[1]))
+        first = members[0][3]
+        path_ob, opts = first.path, recipes.options_of(first)
+        opts.new_action = False  # the keys are already in the action the bake made
+        order = {name: o for o, name, _ob, _r in members}
+        targets = [ob for _o, _name, ob, _r in members]
+        try:
+            with recipes.rebaking(bake_id, order):
+                run_bake(context, scene, targets, path_ob, opts)
+        except USER_ERRORS as err:
+            outcomes += [Outcome(ob.name, "failed", str(err)) for ob in targets]
+            continue
+        outcomes += [Outcome(ob.name, "updated", f"along {path_ob.name}") for ob in targets]
+    outcomes.sort(key=lambda o: o.name)
+    return outcomes
+
+
+def summary(outcomes: list[Outcome]) -> str:
+    """One line: how many targets were updated, up to date, skipped, failed."""
+    counts = {}
+    for o in outcomes:
+        counts[o.status] = counts.get(o.status, 0) + 1
+    if not outcomes:
+        return "No stored bakes to update"
+    return "Update Bakes: " + ", ".join(f"{n} {status}" for status, n in counts.items())
+
+
+class SPLINE_MOTION_OT_update_bakes(SplineMotionOperator, bpy.types.Operator):
+    """Re-bake the stored bakes whose path (or parents, frame range, frame rate) changed since they were baked;
+    keys edited by hand are kept unless Force is on"""
+
+    bl_idname = "spline_motion.update_bakes"
+    bl_label = "Update Bakes"
+
+    force: BoolProperty(name="Force", default=False,
+                        description="Also re-bake bakes that are up to date, and bakes whose keys were edited by "
+                        "hand (the hand edits are lost)")
+    scope: EnumProperty(name="Scope", default="SCENE", description="Which objects' bakes to update",
+                        items=[("SCENE", "Scene", "Every baked object in the scene"),
+                               ("SELECTED", "Selected", "The selected objects only"),
+                               ("ACTIVE", "Active", "The active object only")])
+
+    @classmethod
+    def poll(cls, context):
+        if context.scene is None or not hasattr(bpy.types.Object, "spline_motion_bakes"):
+            return False
+        if not recipes.baked_objects(context.scene):
+            cls.poll_message_set("No object in the scene has a stored bake: bake along a curve first")
+            return False
+        return True
+
+    def run(self, context) -> str:
+        scene = context.scene
+        if self.scope == "SCENE":
+            objects = None
+        elif self.scope == "SELECTED":
+            objects = list(context.selected_objects)
+        else:
+            objects = [context.active_object] if context.active_object else []
+        outcomes = update_bakes(context, scene, objects, self.force)
+        for o in outcomes:
+            if o.status in {"skipped", "failed"}:
+                self.warn(o.line())
+        updated = [o.name for o in outcomes if o.status == "updated"]
+        return summary(outcomes) + (f" ({', '.join(updated)})" if updated else "")
+
+
+class _RecipeOperator(SplineMotionOperator):
+    index: IntProperty(name="Bake", description="Which of the active object's bakes (0 is the first)", default=0,
+                       min=0)
+
+    @classmethod
+    def poll(cls, context):
+        ob = context.active_object
+        if ob is None or not len(getattr(ob, "spline_motion_bakes", ())):
+            cls.poll_message_set("The active object has no stored bake")
+            return False
+        return True
+
+    def recipe(self, context):
+        from .errors import SplineMotionError
+
+        ob = context.active_object
+        if self.index >= len(ob.spline_motion_bakes):
+            raise SplineMotionError(f"{ob.name} has {len(ob.spline_motion_bakes)} stored bakes, not {self.index + 1}")
+        return ob, ob.spline_motion_bakes[self.index]
+
+
+class SPLINE_MOTION_OT_select_bake_path(_RecipeOperator, bpy.types.Operator):
+    """Select the path of the active object's bake and make it the active object"""
+
+    bl_idname = "spline_motion.select_bake_path"
+    bl_label = "Select Path"
+
+    def run(self, context) -> str:
+        from .errors import SplineMotionError
+
+        ob, r = self.recipe(context)
+        if not recipes.path_present(r, context.scene):
+            raise SplineMotionError(f"the path of {ob.name}'s bake is no longer in the scene")
+        for o in context.selected_objects:
+            o.select_set(False)
+        r.path.select_set(True)
+        context.view_layer.objects.active = r.path
+        return f"Selected {r.path.name}, the path of {ob.name}"
+
+
+class SPLINE_MOTION_OT_forget_bake(_RecipeOperator, bpy.types.Operator):
+    """Drop the stored bake of the active object (its keys stay; it no longer follows its path)"""
+
+    bl_idname = "spline_motion.forget_bake"
+    bl_label = "Forget Bake"
+
+    def run(self, context) -> str:
+        ob, r = self.recipe(context)
+        path = r.path.name if r.path else "its path"
+        ob.spline_motion_bakes.remove(self.index)
+        return f"{ob.name} no longer follows {path} (its keys are kept)"
+
+
+CLASSES = (SPLINE_MOTION_OT_update_bakes, SPLINE_MOTION_OT_select_bake_path, SPLINE_MOTION_OT_forget_bake)
+
+
+# ------------------------------------------------------------------ CLI
+def add_rebake_parser(sub, io_args) -> None:
+    """The ``rebake`` command's arguments (``io_args`` adds input, -o, --overwrite)."""
+    p = sub.add_parser("rebake", help="update the stored bakes whose path changed",
+                       description="Re-run every stale stored bake of the file (spline_motion.update_bakes) and "
+                       "write the result; prints a line per target: updated / up to date / skipped.")
+    io_args(p)
+    p.add_argument("--scene", help="scene name (default: the file's active scene)")
+    p.add_argument("--objects", nargs="+", metavar="NAME", help="only these objects (default: every baked object)")
+    p.add_argument("--force", action="store_true",
+                   help="also re-bake bakes that are up to date or whose keys were edited by hand")
+
+
+def cli_rebake(args, cli) -> str:
+    """Run ``rebake`` with the CLI's helpers (``cli`` is the cli module); returns the report."""
+    from . import live
+
+    with live.paused():
+        src = cli._open(args.input)
+        out = cli._output_path(src, args.output, args.overwrite)
+        with cli._scene(args.scene) as scene:
+            objects = cli._objects(args.objects) if args.objects else None
+            outcomes = update_bakes(bpy.context, scene, objects, args.force)
+        cli._save(out)
+    lines = [o.line() for o in outcomes] or ["no stored bakes in the file"]
+    return "\n".join(lines + [f"saved {out}"])

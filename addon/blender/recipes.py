@@ -1,0 +1,292 @@
+"""Bake recipes: what ``bake_along_curve`` did, stored on each baked object.
+
+A recipe (``SplineMotionBake``, in the collection ``Object.spline_motion_bakes``) holds
+the path object, every option of the bake (JSON of all the operator's properties, so
+options added later are carried without change), the frame range, the channels it
+keyed, and two fingerprints (BLAKE2b, hex):
+
+- ``inputs``: what the keys were computed from: the path's control data (legacy
+  splines or Curves attributes; the evaluated path when modifiers or shape keys shape
+  it) and its world matrix, the target's parent chain (its world map when it stands
+  still; the chain's transforms, parents, constraints and keys when it moves), the
+  target's delta transforms and rotation mode, the frame range, and the scene's frame
+  rate when the timing or banking uses it;
+- ``keys``: the keys the bake wrote (every field of every key in the baked range of the
+  baked channels): a different value later means the keys were edited by hand.
+
+The recipe lives in the .blend as the object's custom data, so it survives save and
+reopen and is copied with the object (Shift+D: the copy keeps the recipe and follows the
+path too, as a Follow Path constraint would; a path duplicated with it is remapped to
+the new path by Blender). ``record`` is the one hook ``ops_bake.run_bake`` calls after
+writing; ``state`` compares a recipe with the scene now.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import uuid
+from types import SimpleNamespace
+
+import bpy
+import numpy as np
+from bpy.props import CollectionProperty, IntProperty, PointerProperty, StringProperty
+
+from . import anim, properties
+from .errors import SplineMotionError
+from .ops_common import _is_animated, _parent_matrix_now, frame_range, parent_is_static, scene_fps
+
+UP_TO_DATE, CHANGED, EDITED, NO_PATH = "UP_TO_DATE", "CHANGED", "EDITED", "NO_PATH"
+STATE_TEXT = {UP_TO_DATE: "up to date", CHANGED: "path changed", EDITED: "edited by hand", NO_PATH: "path missing"}
+KEY_EPS = 1e-3  # frames: keys this close to the baked range belong to it
+
+
+class SplineMotionBake(bpy.types.PropertyGroup):
+    """One bake of this object along a path (written by Bake Along Curve)"""
+
+    path: PointerProperty(type=bpy.types.Object, name="Path", description="The curve object this bake follows")
+    bake_id: StringProperty(name="Bake", description="Identifies the objects baked together in one bake")
+    order: IntProperty(name="Order", description="This object's place among the objects baked together", min=0)
+    options: StringProperty(name="Options", description="Every option of the bake (JSON)")
+    frame_start: IntProperty(name="Start", description="First baked frame")
+    frame_end: IntProperty(name="End", description="Last baked frame")
+    channels: StringProperty(name="Channels", description="The keyed channels (JSON list of [data_path, index])")
+    inputs: StringProperty(name="Inputs Fingerprint", description="Fingerprint of what the keys were computed from")
+    keys: StringProperty(name="Keys Fingerprint", description="Fingerprint of the keys the bake wrote")
+
+
+# ------------------------------------------------------------------ options
+def option_names() -> list[str]:
+    """Names of every option of ``bake_along_curve``."""
+    return list(properties.bake_props())
+
+
+def _plain(value):
+    if isinstance(value, (bool, int, float, str)) or value is None:
+        return value
+    if isinstance(value, (set, frozenset)):
+        return sorted(value)
+    return list(value)
+
+
+def options_json(opts) -> str:
+    """Every bake option of ``opts`` (operator or namespace) as JSON (floats exact)."""
+    return json.dumps({name: _plain(getattr(opts, name)) for name in option_names() if hasattr(opts, name)},
+                      sort_keys=True)
+
+
+def options_of(recipe) -> SimpleNamespace:
+    """The bake options of a recipe: the operator's defaults, then the stored values."""
+    from .cli import defaults
+
+    opts = defaults(properties.bake_props())
+    for name, value in json.loads(recipe.options or "{}").items():
+        setattr(opts, name, set(value) if isinstance(getattr(opts, name, None), set) else value)
+    return opts
+
+
+def channels_of(recipe) -> list[tuple[str, int]]:
+    return [(p, int(i)) for p, i in json.loads(recipe.channels or "[]")]
+
+
+# ------------------------------------------------------------------ fingerprints
+def _digest(parts) -> str:
+    h = hashlib.blake2b(digest_size=16)
+    for part in parts:
+        h.update(part if isinstance(part, bytes) else repr(part).encode())
+        h.update(b"|")
+    return h.hexdigest()
+
+
+def _floats(coll, attr: str, width: int) -> bytes:
+    buf = np.empty(len(coll) * width, np.float32)
+    coll.foreach_get(attr, buf)
+    return buf.tobytes()
+
+
+def _attribute(data, name: str) -> bytes:
+    attr = data.attributes.get(name)
+    if attr is None:
+        return b"-"
+    field = "vector" if attr.data_type in {"FLOAT_VECTOR", "FLOAT2"} else "value"
+    width = {"FLOAT_VECTOR": 3, "FLOAT2": 2}.get(attr.data_type, 1)
+    dtype = np.float32 if attr.data_type.startswith("FLOAT") else (bool if attr.data_type == "BOOLEAN" else np.int32)
+    buf = np.empty(len(attr.data) * width, dtype)
+    attr.data.foreach_get(field, buf)
+    return buf.tobytes()
+
+
+CURVES_ATTRIBUTES = ("position", "handle_left", "handle_right", "nurbs_weight", "tilt", "curve_type", "cyclic",
+                     "nurbs_order", "knots_mode")
+
+
+def _path_parts(path_ob) -> list:
+    """The path's control data and world matrix, as bytes."""
+    if path_ob is None:
+        return [b"no path"]
+    parts = [path_ob.type, np.array(path_ob.matrix_world, np.float64).tobytes()]
+    data = path_ob.data
+    shaped = any(m.show_viewport for m in getattr(path_ob, "modifiers", ())) or getattr(data, "shape_keys", None)
+    if shaped:  # what Blender makes of the data: read the evaluated path
+        from .read_curves import read_path
+
+        for i in range(len(data.curves) if path_ob.type == "CURVES" else len(data.splines)):
+            try:
+                path = read_path(path_ob, spline_index=i)
+                parts += [np.asarray(path.curve.control_points, np.float64).tobytes(), repr(path.tilt)]
+            except SplineMotionError as err:
+                parts.append(str(err))
+        return parts
+    if path_ob.type == "CURVES":
+        parts.append(_floats(data.curve_offset_data, "value", 1) if hasattr(data, "curve_offset_data") else b"")
+        parts += [_attribute(data, name) for name in CURVES_ATTRIBUTES]
+        return parts
+    for sp in data.splines:
+        parts.append((sp.type, sp.order_u, sp.use_cyclic_u, sp.use_endpoint_u, sp.use_bezier_u,
+                      sp.tilt_interpolation))
+        if sp.type == "BEZIER":
+            bps = sp.bezier_points
+            parts += [_floats(bps, "co", 3), _floats(bps, "handle_left", 3), _floats(bps, "handle_right", 3),
+                      _floats(bps, "tilt", 1)]
+        else:
+            parts += [_floats(sp.points, "co", 4), _floats(sp.points, "tilt", 1)]
+    return parts
+
+
+def _fcurves_parts(ob) -> list:
+    chans = anim.channels(ob) if ob.animation_data else None
+    if chans is None:
+        return [b"no keys"]
+    return [(fc.data_path, fc.array_index, fc.mute, len(fc.modifiers), _floats(fc.keyframe_points, "co", 2),
+             _floats(fc.keyframe_points, "handle_left", 2), _floats(fc.keyframe_points, "handle_right", 2))
+            for fc in chans]
+
+
+def _target_parts(ob) -> list:
+    """The target's parent chain and delta transforms, as bytes."""
+    parts = [ob.rotation_mode, tuple(ob.delta_location), tuple(ob.delta_rotation_euler),
+             tuple(ob.delta_rotation_quaternion), tuple(ob.delta_scale), tuple(np.sign(ob.scale))]
+    if parent_is_static(ob):
+        return parts + [np.array(_parent_matrix_now(ob), np.float64).tobytes()]
+    # a moving chain: everything that moves it (not sampled frame by frame: that is the bake's work)
+    p = ob
+    while p is not None:
+        parts += [p.name, p.parent_type, p.parent_bone, np.array(p.matrix_parent_inverse, np.float64).tobytes()]
+        if p is not ob:
+            parts += [np.array(p.matrix_basis, np.float64).tobytes(), _is_animated(p)]
+            parts += _fcurves_parts(p)
+            parts += [(c.type, c.name, c.enabled, c.influence, getattr(getattr(c, "target", None), "name", None))
+                      for c in p.constraints]
+        p = p.parent
+    return parts
+
+
+def inputs_fingerprint(scene, ob, path_ob, opts) -> str:
+    """Fingerprint of everything the keys of ``ob`` were computed from."""
+    try:
+        span = frame_range(scene, opts)
+    except SplineMotionError as err:
+        span = str(err)
+    uses_fps = opts.timing in {"DURATION", "SPEED"} or opts.orientation == "BANK"
+    return _digest([span, scene_fps(scene) if uses_fps else None, *_path_parts(path_ob), *_target_parts(ob)])
+
+
+def keys_fingerprint(ob, channels: list[tuple[str, int]], f0: float, f1: float) -> str:
+    """Fingerprint of the keys of ``ob`` in [f0, f1] on ``channels``."""
+    chans = anim.channels(ob) if ob.animation_data else None
+    parts = []
+    for data_path, index in channels:
+        fc = chans.find(data_path, index) if chans is not None else None
+        if fc is None:
+            parts.append(b"missing")
+            continue
+        kp = fc.keyframe_points
+        co = np.empty(2 * len(kp), np.float32)
+        kp.foreach_get("co", co)
+        inside = (co[0::2] >= f0 - KEY_EPS) & (co[0::2] <= f1 + KEY_EPS)
+        rows = [co.reshape(-1, 2)[inside]]
+        for attr in ("handle_left", "handle_right"):
+            buf = np.empty(2 * len(kp), np.float32)
+            kp.foreach_get(attr, buf)
+            rows.append(buf.reshape(-1, 2)[inside])
+        for attr in ("interpolation", "handle_left_type", "handle_right_type", "easing"):
+            buf = np.empty(len(kp), np.int32)
+            kp.foreach_get(attr, buf)
+            rows.append(buf[inside])
+        parts += [fc.mute, len(fc.modifiers)] + [r.tobytes() for r in rows]
+    return _digest(parts)
+
+
+# ------------------------------------------------------------------ record / state
+_REBAKE: dict = {}  # while an update re-runs a bake: {"bake_id": ..., "order": {object name: order}}
+
+
+@contextlib.contextmanager
+def rebaking(bake_id: str, order: dict):
+    """Inside the block, ``record`` keeps the recipe's bake id and order (an update, not a new bake)."""
+    _REBAKE.update(bake_id=bake_id, order=order)
+    try:
+        yield
+    finally:
+        _REBAKE.clear()
+
+
+def record(scene, plan, path_ob, opts) -> None:
+    """Store the recipe of a finished bake on each baked object (the hook of ``run_bake``).
+    A recipe whose frame range overlaps the new one is replaced (its keys were)."""
+    f0, f1 = plan.motion.f0, plan.motion.f1
+    bake_id = _REBAKE.get("bake_id") or uuid.uuid4().hex
+    order = _REBAKE.get("order", {})
+    stored = options_json(opts)
+    for i, (ob, keys) in enumerate(plan.keys.items()):
+        if not isinstance(ob, bpy.types.Object):  # bones: not recorded yet
+            continue
+        coll = ob.spline_motion_bakes
+        for j in reversed(range(len(coll))):
+            r = coll[j]
+            if r.bake_id == bake_id or (r.frame_start <= f1 and f0 <= r.frame_end):
+                coll.remove(j)
+        chans = [(k.data_path, int(k.index)) for k in keys]
+        r = coll.add()
+        r.path, r.bake_id, r.order = path_ob, bake_id, order.get(ob.name, i)
+        r.options, r.frame_start, r.frame_end, r.channels = stored, f0, f1, json.dumps(chans)
+        r.inputs = inputs_fingerprint(scene, ob, path_ob, opts)
+        r.keys = keys_fingerprint(ob, chans, f0, f1)
+
+
+def path_present(recipe, scene) -> bool:
+    """True when the recipe's path still exists in ``scene`` as a curve object."""
+    p = recipe.path
+    return p is not None and p.type in {"CURVE", "CURVES"} and p.name in scene.objects
+
+
+def state(scene, ob, recipe) -> str:
+    """UP_TO_DATE, CHANGED (inputs changed), EDITED (keys edited by hand) or NO_PATH."""
+    if keys_fingerprint(ob, channels_of(recipe), recipe.frame_start, recipe.frame_end) != recipe.keys:
+        return EDITED
+    if not path_present(recipe, scene):
+        return NO_PATH
+    if inputs_fingerprint(scene, ob, recipe.path, options_of(recipe)) != recipe.inputs:
+        return CHANGED
+    return UP_TO_DATE
+
+
+def baked_objects(scene) -> list:
+    """Objects of ``scene`` that carry recipes."""
+    return [ob for ob in scene.objects if len(ob.spline_motion_bakes)]
+
+
+CLASSES = (SplineMotionBake,)
+
+
+def register_extra() -> None:
+    bpy.types.Object.spline_motion_bakes = CollectionProperty(
+        type=SplineMotionBake, name="Spline Motion Bakes",
+        description="What Bake Along Curve did to this object (path, options, fingerprints), for Update Bakes",
+    )
+
+
+def unregister_extra() -> None:
+    if hasattr(bpy.types.Object, "spline_motion_bakes"):
+        del bpy.types.Object.spline_motion_bakes
