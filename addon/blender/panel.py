@@ -173,6 +173,44 @@ class SPLINE_MOTION_PT_measure(_SubPanel, bpy.types.Panel):
                 box.label(text=f"max/min {s.measured_speed_max / s.measured_speed_min:.6g}")
 
 
+class SPLINE_MOTION_PT_live(_Base, bpy.types.Panel):
+    """Live bakes: the active object's stored bakes follow their path when it changes"""
+
+    bl_label = "Live Bakes"
+    bl_parent_id = "SPLINE_MOTION_PT_main"
+
+    def draw(self, context):
+        from . import recipes
+
+        s = _settings(context)
+        if s is None or not hasattr(bpy.types.Object, "spline_motion_bakes"):
+            return
+        layout = self.layout
+        layout.prop(s, "auto_update")
+        layout.operator("spline_motion.update_bakes", text="Update All Bakes", icon="FILE_REFRESH")
+        ob = context.active_object
+        bakes = getattr(ob, "spline_motion_bakes", ()) if ob is not None else ()
+        if not len(bakes):
+            layout.label(text="The active object has no stored bake")
+            return
+        for i, r in enumerate(bakes):
+            opts = recipes.options_of(r)
+            state = recipes.state(context.scene, ob, r)
+            box = layout.box()
+            box.label(text=f"Path: {r.path.name if r.path else '(missing)'}", icon="CURVE_PATH")
+            box.label(text=f"Frames {r.frame_start}..{r.frame_end}, timing {opts.timing.lower()}, "
+                      f"keys {opts.key_mode.lower()}")
+            box.label(text=f"State: {recipes.STATE_TEXT[state]}",
+                      icon="CHECKMARK" if state == recipes.UP_TO_DATE else "ERROR")
+            row = box.row(align=True)
+            op = row.operator("spline_motion.update_bakes", text="Update", icon="FILE_REFRESH")
+            op.scope, op.force = "ACTIVE", state == recipes.EDITED
+            if state == recipes.EDITED:  # the button discards the hand edits: say so
+                box.label(text="Update discards the hand edits", icon="INFO")
+            row.operator("spline_motion.select_bake_path", text="Select Path", icon="RESTRICT_SELECT_OFF").index = i
+            row.operator("spline_motion.forget_bake", text="Forget", icon="X").index = i
+
+
 CLASSES = (
     SPLINE_MOTION_PT_main,
     SPLINE_MOTION_PT_bake,
@@ -180,4 +218,5 @@ CLASSES = (
     SPLINE_MOTION_PT_rotation,
     SPLINE_MOTION_PT_curve,
     SPLINE_MOTION_PT_measure,
+    SPLINE_MOTION_PT_live,
 )
