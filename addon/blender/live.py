@@ -1,11 +1,13 @@
 """Auto update: with ``scene.spline_motion.auto_update`` on, editing a path re-bakes the
 objects that follow it, from a ``depsgraph_update_post`` handler.
 
-The handler does nothing while it runs (its own writes), while paused (``paused()``:
-the CLI), during playback or rendering, or when no ID a recipe depends on (the path
-object and its data, the target and its parents, the scene) is among the depsgraph's
-updates. Otherwise it compares fingerprints and re-bakes only recipes whose inputs
-changed; keys edited by hand are left alone (the panel says so).
+The handler does nothing while it runs (re-entry), while paused (``paused()``: the
+CLI), during playback or rendering, or when no ID a recipe depends on (the path object
+and its data, the target and its parents, the scene) was moved, reshaped or re-keyed
+(selection and display updates do not count). Otherwise it compares fingerprints and
+re-bakes only recipes whose inputs changed: the update that follows its own write finds
+the fresh fingerprints equal and stops there. Keys edited by hand are left alone (the
+panel says so).
 """
 
 from __future__ import annotations
@@ -56,18 +58,31 @@ def _depends_on(scene, ob) -> set[int]:
     return ids
 
 
-def stale_targets(scene, depsgraph) -> list:
-    """Baked objects whose recipes depend on an ID in ``depsgraph.updates`` and whose inputs
-    changed (keys edited by hand excluded)."""
-    changed = {u.id.original.as_pointer() for u in depsgraph.updates}
+def _changed(depsgraph) -> set[int]:
+    """Pointers of the IDs the depsgraph updated in a way a bake can depend on: objects
+    moved or reshaped, curve data, actions (a parent's keys), the scene (range, fps).
+    Selection and other display-only updates do not count."""
+    out = set()
+    for u in depsgraph.updates:
+        ident = u.id.original
+        if isinstance(ident, bpy.types.Object) and not (u.is_updated_geometry or u.is_updated_transform):
+            continue
+        out.add(ident.as_pointer())
+    return out
+
+
+def stale_recipes(scene, changed: set[int]) -> dict:
+    """{(object pointer, recipe index): CHANGED} for the recipes that depend on an ID in
+    ``changed`` (pointers) and whose inputs changed (keys edited by hand excluded)."""
+    out = {}
     if not changed:
-        return []
-    out = []
+        return out
     for ob in recipes.baked_objects(scene):
         if changed.isdisjoint(_depends_on(scene, ob)):
             continue
-        if any(recipes.state(scene, ob, r) == recipes.CHANGED for r in ob.spline_motion_bakes):
-            out.append(ob)
+        for i, r in enumerate(ob.spline_motion_bakes):
+            if recipes.stale(scene, ob, r):
+                out[(ob.as_pointer(), i)] = recipes.CHANGED
     return out
 
 
@@ -79,17 +94,37 @@ def on_depsgraph_update(scene, depsgraph=None) -> None:
     settings = getattr(scene, "spline_motion", None)
     if settings is None or not settings.auto_update or _playing_or_rendering():
         return
+    changed = _changed(depsgraph)
     _STATE["busy"] = True
     try:
-        targets = stale_targets(scene, depsgraph)
-        if targets:
+        known = stale_recipes(scene, changed)
+        if known:
             from .ops_update import update_bakes
 
-            for o in update_bakes(bpy.context, scene, targets):
+            pointers = {key[0] for key in known}
+            targets = [ob for ob in recipes.baked_objects(scene) if ob.as_pointer() in pointers]
+            for o in update_bakes(bpy.context, scene, targets, known=known):
                 if o.status in {"updated", "failed"}:
                     print(f"Spline Motion auto update: {o.line()}")
     except Exception:  # a handler must never break Blender's update
         traceback.print_exc()
+    finally:
+        _STATE["busy"] = False
+
+
+def auto_update_changed(settings, context) -> None:
+    """Turning auto update on brings the scene's stale bakes up to date at once."""
+    scene = getattr(context, "scene", None)
+    if not settings.auto_update or scene is None or _STATE["busy"] or _STATE["paused"]:
+        return
+    _STATE["busy"] = True
+    try:
+        from .ops_update import update_bakes
+
+        stale = [ob for ob in recipes.baked_objects(scene)
+                 if any(recipes.stale(scene, ob, r) for r in ob.spline_motion_bakes)]
+        if stale:
+            update_bakes(context, scene, stale)
     finally:
         _STATE["busy"] = False
 

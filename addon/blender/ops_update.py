@@ -31,10 +31,11 @@ class Outcome:
         return f"{self.name}: {self.status}" + (f" ({self.detail})" if self.detail else "")
 
 
-def update_bakes(context, scene, objects=None, force: bool = False) -> list[Outcome]:
+def update_bakes(context, scene, objects=None, force: bool = False, known: dict | None = None) -> list[Outcome]:
     """Re-run the stale recipes of ``objects`` (default: every baked object of ``scene``).
 
     force : also re-bake recipes that are up to date or whose keys were edited by hand.
+    known : {(object pointer, recipe index): state} already measured (the handler's).
     Returns one ``Outcome`` per recipe, in object-name order. A bake that fails leaves
     its objects as they were (the pipeline plans before it writes)."""
     from .ops_bake import run_bake
@@ -42,8 +43,8 @@ def update_bakes(context, scene, objects=None, force: bool = False) -> list[Outc
     obs = recipes.baked_objects(scene) if objects is None else [ob for ob in objects if len(ob.spline_motion_bakes)]
     outcomes, groups = [], {}
     for ob in sorted(obs, key=lambda o: o.name):
-        for r in ob.spline_motion_bakes:
-            st = recipes.state(scene, ob, r)
+        for i, r in enumerate(ob.spline_motion_bakes):
+            st = (known or {}).get((ob.as_pointer(), i)) or recipes.state(scene, ob, r)
             if st == recipes.NO_PATH:
                 outcomes.append(Outcome(ob.name, "skipped", "its path is no longer in the scene"))
             elif st == recipes.EDITED and not force:

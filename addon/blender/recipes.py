@@ -24,6 +24,7 @@ writing; ``state`` compares a recipe with the scene now.
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import json
 import uuid
@@ -76,14 +77,21 @@ def options_json(opts) -> str:
                       sort_keys=True)
 
 
-def options_of(recipe) -> SimpleNamespace:
-    """The bake options of a recipe: the operator's defaults, then the stored values."""
+@functools.lru_cache(maxsize=1)
+def _defaults() -> tuple:
     from .cli import defaults
 
-    opts = defaults(properties.bake_props())
-    for name, value in json.loads(recipe.options or "{}").items():
-        setattr(opts, name, set(value) if isinstance(getattr(opts, name, None), set) else value)
-    return opts
+    return tuple(vars(defaults(properties.bake_props())).items())
+
+
+@functools.lru_cache(maxsize=256)
+def _stored(options: str) -> tuple:
+    return tuple(json.loads(options or "{}").items())
+
+
+def options_of(recipe) -> SimpleNamespace:
+    """The bake options of a recipe: the operator's defaults, then the stored values."""
+    return SimpleNamespace(**{**dict(_defaults()), **dict(_stored(recipe.options))})
 
 
 def channels_of(recipe) -> list[tuple[str, int]]:
@@ -204,16 +212,17 @@ def keys_fingerprint(ob, channels: list[tuple[str, int]], f0: float, f1: float) 
         kp = fc.keyframe_points
         co = np.empty(2 * len(kp), np.float32)
         kp.foreach_get("co", co)
-        inside = (co[0::2] >= f0 - KEY_EPS) & (co[0::2] <= f1 + KEY_EPS)
+        x = co[0::2]
+        every = len(kp) == 0 or (x[0] >= f0 - KEY_EPS and x[-1] <= f1 + KEY_EPS)  # keys are sorted by frame
+        inside = slice(None) if every else (x >= f0 - KEY_EPS) & (x <= f1 + KEY_EPS)
         rows = [co.reshape(-1, 2)[inside]]
         for attr in ("handle_left", "handle_right"):
             buf = np.empty(2 * len(kp), np.float32)
             kp.foreach_get(attr, buf)
             rows.append(buf.reshape(-1, 2)[inside])
-        for attr in ("interpolation", "handle_left_type", "handle_right_type", "easing"):
-            buf = np.empty(len(kp), np.int32)
-            kp.foreach_get(attr, buf)
-            rows.append(buf[inside])
+        buf = np.empty(len(kp), np.int32)
+        kp.foreach_get("interpolation", buf)  # (a changed handle type moves the handles too)
+        rows.append(buf[inside])
         parts += [fc.mute, len(fc.modifiers)] + [r.tobytes() for r in rows]
     return _digest(parts)
 
@@ -261,15 +270,26 @@ def path_present(recipe, scene) -> bool:
     return p is not None and p.type in {"CURVE", "CURVES"} and p.name in scene.objects
 
 
+def _keys_edited(ob, recipe) -> bool:
+    return keys_fingerprint(ob, channels_of(recipe), recipe.frame_start, recipe.frame_end) != recipe.keys
+
+
+def _inputs_changed(scene, ob, recipe) -> bool:
+    return inputs_fingerprint(scene, ob, recipe.path, options_of(recipe)) != recipe.inputs
+
+
 def state(scene, ob, recipe) -> str:
     """UP_TO_DATE, CHANGED (inputs changed), EDITED (keys edited by hand) or NO_PATH."""
-    if keys_fingerprint(ob, channels_of(recipe), recipe.frame_start, recipe.frame_end) != recipe.keys:
+    if _keys_edited(ob, recipe):
         return EDITED
     if not path_present(recipe, scene):
         return NO_PATH
-    if inputs_fingerprint(scene, ob, recipe.path, options_of(recipe)) != recipe.inputs:
-        return CHANGED
-    return UP_TO_DATE
+    return CHANGED if _inputs_changed(scene, ob, recipe) else UP_TO_DATE
+
+
+def stale(scene, ob, recipe) -> bool:
+    """``state(...) == CHANGED``, cheaply: the keys are read only when the inputs changed."""
+    return path_present(recipe, scene) and _inputs_changed(scene, ob, recipe) and not _keys_edited(ob, recipe)
 
 
 def baked_objects(scene) -> list:

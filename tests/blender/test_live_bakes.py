@@ -158,10 +158,22 @@ def test_auto_update_on_edit_and_view_layer_update(scene):
     _edit_road(road, dx=-0.5)
     bpy.context.view_layer.update()  # the handler re-bakes, no operator call
     assert all(_follows(f) for f in _on_road(scene, road, car, van))
-    # the path object's transform counts too
+    # the path object's transform counts too, and so does the van's parent
     road.location.z += 0.75
     road.rotation_euler.z += 0.2
     bpy.context.view_layer.update()
+    assert all(_follows(f) for f in _on_road(scene, road, car, van))
+    bpy.data.objects["Rig"].rotation_euler.x += 0.4
+    bpy.context.view_layer.update()
+    assert all(_follows(f) for f in _on_road(scene, road, car, van))
+
+
+def test_turning_auto_update_on_brings_stale_bakes_up_to_date(scene):
+    road, car, van = _convoy(scene)
+    _edit_road(road)
+    bpy.context.view_layer.update()
+    assert not any(_follows(f) for f in _on_road(scene, road, car, van))
+    scene.spline_motion.auto_update = True
     assert all(_follows(f) for f in _on_road(scene, road, car, van))
 
 
