@@ -61,6 +61,18 @@ def run(args: argparse.Namespace) -> dict:
               "--forward=-Z", "--up=Y", "-o", str(result), "--overwrite"])
         _cli(["smooth", str(result), "--objects", "Prop", "-o", str(result), "--overwrite"])
 
+        # live bakes: the road is edited after the bake; rebake puts the car on the new road
+        bpy.ops.wm.open_mainfile(filepath=str(result))
+        demo_scene.edit_road(bpy.data.objects["Road"])
+        edited = out_dir / "demo_road_edited.blend"
+        rebaked = out_dir / "spline_motion_demo_rebaked.blend"
+        bpy.ops.wm.save_as_mainfile(filepath=str(edited))
+        print(f"edited the road after the bake: {edited}")
+        _cli(["rebake", str(edited), "-o", str(rebaked)])
+        bpy.ops.wm.open_mainfile(filepath=str(rebaked))
+        live = compare.measure(bpy.context.scene, bpy.data.objects["Car"], bpy.data.objects["Road"],
+                               "rebake, road edited", *frames)
+
         bpy.ops.wm.open_mainfile(filepath=str(result))
         scene = bpy.context.scene
         ob = bpy.data.objects
@@ -71,7 +83,7 @@ def run(args: argparse.Namespace) -> dict:
         ]
         smooth_turns = compare.turn_angles(compare.world_quaternions(scene, ob["Prop"], *frames))
         print()
-        print(compare.table(rows))
+        print(compare.table(rows + [live]))
         print()
         print(f"Prop (quaternion keys with a sign flip): total turn {keyed_turns.sum():.1f} deg as keyed "
               f"(largest per-frame turn {keyed_turns.max():.2f} deg), {smooth_turns.sum():.1f} deg after "
@@ -83,5 +95,5 @@ def run(args: argparse.Namespace) -> dict:
         print(f"baked scene: {result}  ({time.perf_counter() - start:.1f} s)")
     finally:
         addon.unregister()
-    return {"rows": rows, "keyed_turns": keyed_turns, "smooth_turns": smooth_turns, "blend": result,
+    return {"rows": rows, "keyed_turns": keyed_turns, "smooth_turns": smooth_turns, "blend": result, "rebaked": live,
             "plot": None if args.no_plot else out_dir / "speed.png"}

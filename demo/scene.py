@@ -62,6 +62,16 @@ def road(scene):
     return _link(bpy.data.objects.new("Road", data), scene)
 
 
+def edit_road(road_ob) -> None:
+    """Re-shape the road after the bake, as a layout artist would: move its middle point
+    sideways and up, and swing that point's handles."""
+    bp = road_ob.data.splines[0].bezier_points[len(road_ob.data.splines[0].bezier_points) // 2]
+    shift = np.array([4.0, -3.0, 1.5])
+    bp.co = np.array(bp.co) + shift
+    bp.handle_left = np.array(bp.handle_left) + shift + np.array([0.8, 0.4, 0.0])
+    bp.handle_right = np.array(bp.handle_right) + shift - np.array([0.8, 0.4, 0.0])
+
+
 def camera_path(scene):
     """A NURBS path: order 4, endpoint knots, uneven weights."""
     data = bpy.data.curves.new("Camera Path", "CURVE")

@@ -49,6 +49,8 @@ def _depends_on(scene, ob) -> set[int]:
     p = ob.parent
     while p is not None:
         ids.add(p.as_pointer())
+        if p.animation_data is not None and p.animation_data.action is not None:
+            ids.add(p.animation_data.action.as_pointer())
         p = p.parent
     for r in ob.spline_motion_bakes:
         if r.path is not None:

@@ -15,6 +15,9 @@ def test_demo_end_to_end(tmp_path):
     ours, follow_path, camera = out["rows"]
     for row in (ours, camera):
         assert row.step_spread < 1e-4 and row.off_curve < 1e-5 * row.length and row.travelled < 1e-5 * row.length
+    live = out["rebaked"]  # the road edited after the bake, then rebake: the car is on the new road
+    assert live.step_spread < 1e-4 and live.off_curve < 1e-5 * live.length and live.travelled < 1e-5 * live.length
+    assert abs(live.length - ours.length) > 1e-3 * ours.length  # the edit changed the road
     assert follow_path.step_spread > 10 * ours.step_spread and follow_path.off_curve > 100 * ours.off_curve
     # the sign flip: Blender's keyed interpolation turns the long way; the smoothed prop does not
     assert out["smooth_turns"].sum() < out["keyed_turns"].sum() - 90

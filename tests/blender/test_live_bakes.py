@@ -314,3 +314,30 @@ def test_panel_shows_the_active_objects_recipe(scene):
     _draw(panel.SPLINE_MOTION_PT_live, context, record)
     assert record == ["auto_update", "spline_motion.update_bakes", "spline_motion.update_bakes",
                       "spline_motion.select_bake_path", "spline_motion.forget_bake"]
+
+
+def test_moving_parent_rebakes_under_auto_update_and_on_a_parent_key_edit(scene):
+    """A van under a rig that is keyed to move: the bake samples the rig per frame; an
+    edit of the road, and an edit of the rig's keys, both re-bake it (auto update)."""
+    from addon.blender import anim
+
+    road, car, van = _convoy(scene)
+    rig = bpy.data.objects["Rig"]
+    rig.keyframe_insert("location", frame=FRAMES[0])
+    rig.location.x += 3.0
+    rig.keyframe_insert("location", frame=FRAMES[1])
+    _select([van], road)
+    assert bpy.ops.spline_motion.bake_along_curve() == {"FINISHED"}
+    assert _follows(_on_road(scene, road, van)[0])
+    scene.spline_motion.auto_update = True
+    bpy.context.view_layer.update()
+    _edit_road(road)
+    bpy.context.view_layer.update()
+    assert all(_follows(f) for f in _on_road(scene, road, car, van))
+    key = anim.channels(rig).find("location", 1).keyframe_points[1]
+    key.co.y += 2.0
+    key.handle_left.y += 2.0
+    key.handle_right.y += 2.0
+    bpy.context.view_layer.update()
+    assert recipes.state(scene, van, van.spline_motion_bakes[0]) == recipes.UP_TO_DATE
+    assert _follows(_on_road(scene, road, van)[0])
