@@ -96,16 +96,21 @@ def on_depsgraph_update(scene, depsgraph=None) -> None:
     settings = getattr(scene, "spline_motion", None)
     if settings is None or not settings.auto_update or _playing_or_rendering():
         return
-    changed = _changed(depsgraph)
+    _update(bpy.context, scene, lambda: stale_recipes(scene, _changed(depsgraph)))
+
+
+def _update(context, scene, find) -> None:
+    """Re-bake the recipes ``find()`` returns ({(object pointer, index): state}),
+    guarded against re-entry; errors are printed, never raised into Blender's update."""
     _STATE["busy"] = True
     try:
-        known = stale_recipes(scene, changed)
+        known = find()
         if known:
             from .ops_update import update_bakes
 
             pointers = {key[0] for key in known}
             targets = [ob for ob in recipes.baked_objects(scene) if ob.as_pointer() in pointers]
-            for o in update_bakes(bpy.context, scene, targets, known=known):
+            for o in update_bakes(context, scene, targets, known=known):
                 if o.status in {"updated", "failed"}:
                     print(f"Spline Motion auto update: {o.line()}")
     except Exception:  # a handler must never break Blender's update
@@ -116,19 +121,11 @@ def on_depsgraph_update(scene, depsgraph=None) -> None:
 
 def auto_update_changed(settings, context) -> None:
     """Turning auto update on brings the scene's stale bakes up to date at once."""
-    scene = getattr(context, "scene", None)
-    if not settings.auto_update or scene is None or _STATE["busy"] or _STATE["paused"]:
+    scene = settings.id_data
+    if not settings.auto_update or not isinstance(scene, bpy.types.Scene) or _STATE["busy"] or _STATE["paused"]:
         return
-    _STATE["busy"] = True
-    try:
-        from .ops_update import update_bakes
-
-        stale = [ob for ob in recipes.baked_objects(scene)
-                 if any(recipes.stale(scene, ob, r) for r in ob.spline_motion_bakes)]
-        if stale:
-            update_bakes(context, scene, stale)
-    finally:
-        _STATE["busy"] = False
+    _update(context, scene, lambda: {(ob.as_pointer(), i): recipes.CHANGED for ob in recipes.baked_objects(scene)
+                                     for i, r in enumerate(ob.spline_motion_bakes) if recipes.stale(scene, ob, r)})
 
 
 def register_extra() -> None:
