@@ -68,16 +68,20 @@ def run() -> list[Row]:
         def timed(fn) -> float:
             return best_time(fn, repeat=1)
 
-        # interleaved, best (and median) of each: the machine's load falls on all alike
-        fresh, plain, live_update = [], [], []
+        # interleaved, best (and median) of each: the machine's load falls on both alike
+        scene.spline_motion.auto_update = True
+        fresh, live_update, plain = [], [], []
         for _ in range(25):
-            scene.spline_motion.auto_update = False
             fresh.append(timed(lambda: bpy.ops.spline_motion.bake_along_curve()))
-            plain.append(timed(edit_and_update))  # the edit and the depsgraph, no handler work
-            scene.spline_motion.auto_update = True  # (brings the now stale bake up to date)
             live_update.append(timed(edit_and_update))
             r = car.spline_motion_bakes[0]
             assert recipes.state(scene, car, r) == recipes.UP_TO_DATE, "the handler did not update"
+        scene.spline_motion.auto_update = False
+        for _ in range(25):
+            plain.append(timed(edit_and_update))  # the edit and the depsgraph, no handler work
+        scene.spline_motion.auto_update = True
+        bpy.ops.spline_motion.update_bakes()
+        bpy.context.view_layer.update()
 
         def updates(*ids, moved=True):
             return SimpleNamespace(updates=[SimpleNamespace(id=i, is_updated_geometry=moved,

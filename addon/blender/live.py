@@ -20,7 +20,7 @@ from bpy.app.handlers import persistent
 
 from . import recipes
 
-_STATE = {"busy": False, "paused": 0}
+_STATE = {"busy": False, "paused": 0, "on": set()}  # on: scenes seen with auto update on
 
 
 @contextlib.contextmanager
@@ -94,7 +94,14 @@ def on_depsgraph_update(scene, depsgraph=None) -> None:
     if _STATE["busy"] or _STATE["paused"] or depsgraph is None:
         return
     settings = getattr(scene, "spline_motion", None)
-    if settings is None or not settings.auto_update or _playing_or_rendering():
+    if settings is None or not settings.auto_update:
+        _STATE["on"].discard(scene.as_pointer())
+        return
+    if _playing_or_rendering():
+        return
+    if scene.as_pointer() not in _STATE["on"]:  # just turned on (or a file just loaded): every stale bake
+        _STATE["on"].add(scene.as_pointer())
+        _update(bpy.context, scene, lambda: _all_stale(scene))
         return
     _update(bpy.context, scene, lambda: stale_recipes(scene, _changed(depsgraph)))
 
@@ -119,25 +126,35 @@ def _update(context, scene, find) -> None:
         _STATE["busy"] = False
 
 
-def auto_update_changed(settings, context) -> None:
-    """Turning auto update on brings the scene's stale bakes up to date at once."""
-    scene = settings.id_data
-    if not settings.auto_update or not isinstance(scene, bpy.types.Scene) or _STATE["busy"] or _STATE["paused"]:
-        return
-    _update(context, scene, lambda: {(ob.as_pointer(), i): recipes.CHANGED for ob in recipes.baked_objects(scene)
-                                     for i, r in enumerate(ob.spline_motion_bakes) if recipes.stale(scene, ob, r)})
+def _all_stale(scene) -> dict:
+    return {(ob.as_pointer(), i): recipes.CHANGED for ob in recipes.baked_objects(scene)
+            for i, r in enumerate(ob.spline_motion_bakes) if recipes.stale(scene, ob, r)}
+
+
+@persistent
+def on_load(*_args) -> None:
+    """``load_post``: a new file: its scenes are new to auto update."""
+    _STATE["on"].clear()
+
+
+_HANDLERS = (("depsgraph_update_post", on_depsgraph_update), ("load_post", on_load))
+
+
+def _remove(handlers, fn) -> None:
+    """Remove ``fn`` and any copy a previous registration of this module left."""
+    for h in [h for h in handlers if h is fn or (getattr(h, "__name__", "") == fn.__name__
+                                                 and getattr(h, "__module__", "") == __name__)]:
+        handlers.remove(h)
 
 
 def register_extra() -> None:
-    handlers = bpy.app.handlers.depsgraph_update_post
-    for h in [h for h in handlers if getattr(h, "__name__", "") == on_depsgraph_update.__name__
-              and getattr(h, "__module__", "") == __name__]:
-        handlers.remove(h)
-    handlers.append(on_depsgraph_update)
+    for name, fn in _HANDLERS:
+        handlers = getattr(bpy.app.handlers, name)
+        _remove(handlers, fn)
+        handlers.append(fn)
 
 
 def unregister_extra() -> None:
-    handlers = bpy.app.handlers.depsgraph_update_post
-    for h in [h for h in handlers if h is on_depsgraph_update or (
-            getattr(h, "__name__", "") == on_depsgraph_update.__name__ and getattr(h, "__module__", "") == __name__)]:
-        handlers.remove(h)
+    for name, fn in _HANDLERS:
+        _remove(getattr(bpy.app.handlers, name), fn)
+    _STATE["on"].clear()

@@ -254,12 +254,6 @@ def measure_props() -> dict:
     }
 
 
-def _auto_update_changed(settings, context) -> None:
-    from .live import auto_update_changed
-
-    auto_update_changed(settings, context)
-
-
 def _settings_annotations() -> dict:
     ann = {}
     for fn in (bake_props, retime_props, rotation_props, curve_props, measure_props):
@@ -277,9 +271,9 @@ def _settings_annotations() -> dict:
     ann["auto_update"] = BoolProperty(
         name="Auto Update",
         description="Re-bake the objects that follow a path as soon as the path (its points, handles or "
-        "transform) or their parents change; keys edited by hand are kept",
+        "transform) or their parents change (from the first scene update after turning it on, which brings "
+        "every stale bake up to date); keys edited by hand are kept",
         default=False,
-        update=lambda settings, context: _auto_update_changed(settings, context),
     )
     # The last measurement, shown in the panel.
     ann["measured_object"] = StringProperty(name="Measured Object", description="Object of the last measurement")

@@ -173,7 +173,11 @@ def test_turning_auto_update_on_brings_stale_bakes_up_to_date(scene):
     _edit_road(road)
     bpy.context.view_layer.update()
     assert not any(_follows(f) for f in _on_road(scene, road, car, van))
-    scene.spline_motion.auto_update = True
+    scene.spline_motion.auto_update = True  # a Python set tags nothing: the next update of the scene counts
+    bpy.context.view_layer.update()
+    assert not any(_follows(f) for f in _on_road(scene, road, car, van))
+    scene.update_tag()
+    bpy.context.view_layer.update()
     assert all(_follows(f) for f in _on_road(scene, road, car, van))
 
 
