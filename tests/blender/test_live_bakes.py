@@ -345,3 +345,19 @@ def test_moving_parent_rebakes_under_auto_update_and_on_a_parent_key_edit(scene)
     bpy.context.view_layer.update()
     assert recipes.state(scene, van, van.spline_motion_bakes[0]) == recipes.UP_TO_DATE
     assert _follows(_on_road(scene, road, van)[0])
+
+
+def test_a_path_that_can_no_longer_be_baked_fails_with_its_reason_and_keys_stay(scene, capfd):
+    road, car, van = _convoy(scene)
+    state = scene_fingerprint()  # (the road is edited below; the baked objects must stay as they are)
+    for bp in road.data.splines[0].bezier_points:  # every point and handle in one spot: zero length
+        bp.co = bp.handle_left = bp.handle_right = (1.0, 2.0, 3.0)
+    keys = [_location_keys(ob).copy() for ob in (car, van)]
+    capfd.readouterr()
+    assert bpy.ops.spline_motion.update_bakes() == {"FINISHED"}
+    text = "".join(capfd.readouterr())
+    assert "Car: failed" in text and "zero length" in text
+    assert all(np.array_equal(_location_keys(ob), k) for ob, k in zip((car, van), keys))
+    assert [recipes.state(scene, ob, ob.spline_motion_bakes[0]) for ob in (car, van)] == [recipes.CHANGED] * 2
+    assert [r for r in scene_fingerprint()[0] if r[0] in ("Car", "Van")] == [
+        r for r in state[0] if r[0] in ("Car", "Van")]
