@@ -15,7 +15,7 @@ import bpy
 import numpy as np
 
 from ..core.path_motion import PathMotion, timing_profile
-from . import anim, properties
+from . import anim, properties, recipes
 from .errors import SplineMotionError
 from .frame_ranges import frame_range, key_frames, scene_fps
 from .ops_common import SplineMotionOperator, check_editable, check_hierarchy, progress, selected_others
@@ -364,6 +364,7 @@ def run_bake(context, scene, objects, path_ob, opts, report_progress=None, warn=
     "WARNING:" when no ``warn`` is given."""
     plan = plan_bake(context, scene, objects, path_ob, opts, report_progress)
     total = apply_plan(plan, opts, scene)
+    recipes.record(scene, plan, path_ob, opts)  # live bakes: what was done, for update_bakes
     m = plan.motion
     per_frame = getattr(m.profile, "cruise_speed", getattr(m.profile, "speed_value", None))
     names = ", ".join(ob.name for ob in plan.keys)
