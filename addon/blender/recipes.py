@@ -36,7 +36,8 @@ from bpy.props import CollectionProperty, IntProperty, PointerProperty, StringPr
 
 from . import anim, properties
 from .errors import SplineMotionError
-from .ops_common import _is_animated, _parent_matrix_now, frame_range, parent_is_static, scene_fps
+from .frame_ranges import frame_range, scene_fps
+from .targets import is_animated, is_static, static_map
 
 UP_TO_DATE, CHANGED, EDITED, NO_PATH = "UP_TO_DATE", "CHANGED", "EDITED", "NO_PATH"
 STATE_TEXT = {UP_TO_DATE: "up to date", CHANGED: "path changed", EDITED: "edited by hand", NO_PATH: "path missing"}
@@ -175,17 +176,17 @@ def _target_parts(ob) -> list:
     """The target's parent chain and delta transforms, as bytes."""
     parts = [ob.rotation_mode, tuple(ob.delta_location), tuple(ob.delta_rotation_euler),
              tuple(ob.delta_rotation_quaternion), tuple(ob.delta_scale), tuple(np.sign(ob.scale))]
-    if parent_is_static(ob):
-        return parts + [np.array(_parent_matrix_now(ob), np.float64).tobytes()]
+    if is_static(ob):
+        return parts + [np.array(static_map(ob), np.float64).tobytes()]
     # a moving chain: everything that moves it (not sampled frame by frame: that is the bake's work)
     p = ob
     while p is not None:
         parts += [p.name, p.parent_type, p.parent_bone, np.array(p.matrix_parent_inverse, np.float64).tobytes()]
         if p is not ob:
-            parts += [np.array(p.matrix_basis, np.float64).tobytes(), _is_animated(p)]
+            parts += [np.array(p.matrix_basis, np.float64).tobytes(), is_animated(p)]
             parts += _fcurves_parts(p)
-            parts += [(c.type, c.name, c.enabled, c.influence, getattr(getattr(c, "target", None), "name", None))
-                      for c in p.constraints]
+        parts += [(c.type, c.name, c.enabled, c.influence, getattr(getattr(c, "target", None), "name", None))
+                  for c in p.constraints]
         p = p.parent
     return parts
 

@@ -194,7 +194,7 @@ def _set(ob, values) -> None:
         setattr(ob, name, value)
 
 
-def _static_map(ob) -> np.ndarray:
+def static_map(ob) -> np.ndarray:
     """The map of an object whose parents stand still (``is_static``): exact, and
     independent of the object's own channels."""
     if ob.parent is None:
@@ -278,7 +278,7 @@ def read_targets(context, scene, objects, frames: np.ndarray, progress=None) -> 
     f0, f1 = float(frames[0]), float(frames[-1])
     context.view_layer.update()
     moving = [ob for ob in objects if not is_static(ob)]
-    maps = {ob: _static_map(ob)[None] for ob in objects if ob not in moving}
+    maps = {ob: static_map(ob)[None] for ob in objects if ob not in moving}
     if moving:
         out = _measure_pass(context, scene, moving, frames, progress)
         maps.update({ob: out[k] for k, ob in enumerate(moving)})
