@@ -40,6 +40,16 @@ _GL_X, _GL_W = np.polynomial.legendre.leggauss(_GL_ORDER)
 _GL_X = 0.5 * (_GL_X + 1.0)  # nodes on [0, 1]
 _GL_W = 0.5 * _GL_W
 _CHEB_X = 0.5 * (1.0 - np.cos(np.pi * np.arange(_GUESS_DEGREE + 1) / _GUESS_DEGREE))  # on [0, 1], ends included
+# Gauss nodes leave the outer (1 - x_last) of a panel unseen: a kink there is missed by a panel
+# and by its halves alike (both integrate the same extended polynomial), so the two estimates
+# agree while both are wrong. The values at the panel's ends, against the extrapolation of the
+# Gauss interpolant, bound what lies there: (1 - x_last) / 2 times the mismatch. Used through the
+# speed protocol only: the exact Bezier path puts panel edges at its kinks (``dips``).
+_GL_ENDS = np.polynomial.polynomial.polyvander(np.array([0.0, 1.0]), _GL_ORDER - 1) @ np.linalg.inv(
+    np.polynomial.polynomial.polyvander(_GL_X, _GL_ORDER - 1)
+)  # (2, k): the Gauss-node interpolant's value at x = 0 and x = 1
+_GL_X_ENDS = np.concatenate([_GL_X, [0.0, 1.0]])
+_GL_BLIND = 0.5 * (1.0 - _GL_X[-1])  # a kink's divergence grows at least linearly from it
 
 
 def _integration_matrix(x: np.ndarray) -> np.ndarray:
@@ -235,8 +245,9 @@ class _BezierKernel:
         rows, cols = np.nonzero(inside)
         seg_r, u_r = seg[rows], u[rows, cols]
         q_at = np.polynomial.polynomial.polyval(u_r, q[seg_r].T, tensor=False)
-        ends = np.minimum(q[seg_r].sum(axis=1), q[seg_r, 0])  # q(1), q(0)
-        deep = q_at <= 1e-6 * np.maximum(ends, 0.0)  # speed below 1e-3 of the slower end
+        ends = np.maximum(q[seg_r].sum(axis=1), q[seg_r, 0])  # q(1), q(0)
+        # speed below 1e-3 of the faster end (the slower one may be a stop: coincident points)
+        deep = q_at <= 1e-6 * np.maximum(ends, 0.0)
         return seg_r[deep], self.breaks[seg_r[deep]] + u_r[deep] * self.h[seg_r[deep]]
 
     def panel_data(self, lo, width, seg):
@@ -406,7 +417,7 @@ class ArcLengthTable:
         else:
             seg = np.zeros(edges.size - 1, dtype=int)
         lo, width = edges[:-1], np.diff(edges)
-        whole, _, vmax = self._integrate(lo, width, seg)
+        whole, _, vmax, _ = self._integrate(lo, width, seg)
         self._vmax = vmax  # the largest speed seen: the noise scale of a protocol curve
         done_lo, done_w, done_seg, done_len, done_noise = [], [], [], [], []
         span = b - a
@@ -426,15 +437,17 @@ class ArcLengthTable:
         paired = False  # pending panels are [left halves..., right halves...] of their parents
         for level in range(_MAX_LEVELS + 1):
             half = 0.5 * width
-            parts, noise, _ = self._integrate(np.concatenate([lo, lo + half]), np.concatenate([half, width - half]),
-                                       np.concatenate([seg, seg]))
+            parts, noise, _, blind = self._integrate(
+                np.concatenate([lo, lo + half]), np.concatenate([half, width - half]), np.concatenate([seg, seg]),
+                isinstance(self._kernel, _ProtocolKernel),
+            )
             left, right = parts[: lo.size], parts[lo.size :]
             halves = left + right
             total = done_total + float(halves.sum())
             # below the rounding noise of the two estimates, halving cannot make them agree better
             noise = 4 * (noise[: lo.size] + noise[lo.size :])
             share = 1e-2 * self.tol * total * width / span
-            err = np.abs(whole - halves)
+            err = np.maximum(np.abs(whole - halves), blind[: lo.size] + blind[lo.size :])
             met = (err <= np.maximum(rtol * halves, share) + noise) | (half <= tiny)
             ok = met.copy()
             # a noise floor: the error estimate of a panel and of its sibling no longer shrinks
@@ -534,7 +547,7 @@ class ArcLengthTable:
         x = np.linspace(0.0, 1.0, chords + 1)
         for _ in range(rounds):
             t = self._lo[:, None] + self._w[:, None] * x
-            pts = curve(np.minimum(t, self.domain[1]))
+            pts = curve.evaluate(np.minimum(t, self.domain[1]))
             chord = np.linalg.norm(np.diff(pts, axis=1), axis=-1).sum(axis=1)
             short = chord > self._len + max(self.tol, 1e-13) * max(self.length, float(chord.sum())) / self._len.size
             if not short.any():
@@ -559,11 +572,18 @@ class ArcLengthTable:
         out = np.concatenate([left.ravel(), right.ravel()])
         return out[(out > self.domain[0]) & (out < self.domain[1])]
 
-    def _integrate(self, lo, width, seg) -> tuple[np.ndarray, np.ndarray, float]:
-        """Gauss-Legendre estimate of each panel's length (P,), its rounding noise (P,), and
-        the largest speed seen."""
+    def _integrate(self, lo, width, seg, ends: bool = False) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+        """Gauss-Legendre estimate of each panel's length (P,), its rounding noise (P,), the
+        largest speed seen, and (``ends``) a bound (P,) of what the Gauss nodes cannot see at
+        the panel's ends (else zeros)."""
         data = self._kernel.panel_data(lo, width, seg)
-        vals = self._kernel.g(data, np.broadcast_to(_GL_X, (lo.size, _GL_ORDER)))
+        nodes = _GL_X_ENDS if ends else _GL_X
+        vals = self._kernel.g(data, np.broadcast_to(nodes, (lo.size, nodes.size)))
+        blind = np.zeros(lo.size)
+        if ends:
+            vals, end_vals = vals[:, :_GL_ORDER], vals[:, _GL_ORDER:]
+            if np.isfinite(end_vals).all():
+                blind = _GL_BLIND * np.abs(vals @ _GL_ENDS.T - end_vals).sum(axis=1)
         if not np.isfinite(vals).all():
             raise ValueError("curve.speed returned NaN or infinity inside the domain; check the curve's data")
         if (vals < 0).any():
@@ -572,7 +592,7 @@ class ArcLengthTable:
         noise = self._kernel.noise(width, seg, data, vals)
         if noise is None:
             noise = 1e3 * _EPS * getattr(self, "_vmax", vmax) * width
-        return vals @ _GL_W, noise, vmax
+        return vals @ _GL_W, noise, vmax, blind
 
     def _local_s(self, p: np.ndarray, x: np.ndarray) -> np.ndarray:
         """Arc length from the start of panels p (n,) to local x in [0, 1] (n,)."""
@@ -836,7 +856,13 @@ class ArcLengthCurve:
         t = self.parameter(s)
         if order == 0:
             return self.curve(t)
-        d1 = self.curve.derivative(t, 1)
+        scalar = bool(getattr(self.curve, "scalar", False))
+
+        def deriv(t, k):  # rows (..., d) even for a scalar channel
+            d = self.curve.derivative(t, k)
+            return d[..., None] if scalar else d
+
+        d1 = deriv(t, 1)
         v = np.linalg.norm(d1, axis=-1)
         a, b = self.table.domain
         floor = 1e-9 * self.length / (b - a)
@@ -844,11 +870,12 @@ class ArcLengthCurve:
             nudge = 1e-7 * (b - a)
             tn = np.where(t + nudge <= b, t + nudge, t - nudge)
             t = np.where(v <= floor, tn, t)
-            d1 = self.curve.derivative(t, 1)
+            d1 = deriv(t, 1)
             v = np.linalg.norm(d1, axis=-1)
         tangent = d1 / v[..., None]
         if order == 1:
-            return tangent
-        d2 = self.curve.derivative(t, 2)
+            return tangent[..., 0] if scalar else tangent
+        d2 = deriv(t, 2)
         along = np.sum(d2 * tangent, axis=-1)[..., None]
-        return (d2 - along * tangent) / (v * v)[..., None]
+        out = (d2 - along * tangent) / (v * v)[..., None]
+        return out[..., 0] if scalar else out

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .quaternion import as_quaternions, multiply, to_matrix
+from .quaternion import as_quaternions, multiply
 from .validation import check_finite
 
 __all__ = ["EULER_ORDERS", "from_euler", "to_euler", "to_euler_sequence"]
@@ -63,26 +63,62 @@ def from_euler(euler, order: str = "XYZ") -> np.ndarray:
     return q
 
 
-def _two_solutions(m: np.ndarray, order: str) -> tuple[np.ndarray, np.ndarray]:
-    """Both Euler triples (..., 3) of rotation matrices m (..., 3, 3), as Blender computes them."""
+def _wrap_pi(e: np.ndarray) -> np.ndarray:
+    """Angles moved by multiples of 2 pi into (-pi, pi] (the range of atan2)."""
+    return np.pi - np.mod(np.pi - e, 2 * np.pi)
+
+
+def _solutions(q: np.ndarray, order: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Both Euler triples (..., 3) of unit quaternions q (..., 4), and the gimbal-lock mask.
+
+    The triples are Blender's (``Quaternion.to_euler``: the first has its middle angle in
+    [-pi/2, pi/2], the second is (a + pi, pi - b, c + pi) of it; at a lock both are the same,
+    with the last axis' angle 0), but computed from the quaternion by the half-angle sums
+    and differences of Bernardes and Viollet (2022), as scipy does: the rotation round trip
+    is as accurate as the input at every angle, where the matrix entries Blender reads lose
+    the outer angles' split to rounding near the lock (2e-4 rad at 1e-12 from it).
+    """
     (i, j, k), parity = _order(order)
-    # Blender indexes mat[column][row]; here m[row, column].
-    mii, mij = m[..., i, i], m[..., j, i]  # mat[i][i], mat[i][j]
-    mjk, mkk = m[..., k, j], m[..., k, k]  # mat[j][k], mat[k][k]
-    mik = m[..., k, i]  # mat[i][k]
-    cy = np.hypot(mii, mij)
-    regular = cy > _GIMBAL
-    e1 = np.empty(m.shape[:-2] + (3,))
-    e2 = np.empty_like(e1)
-    e1[..., i] = np.where(regular, np.arctan2(mjk, mkk), np.arctan2(-m[..., j, k], m[..., j, j]))
-    e1[..., j] = np.arctan2(-mik, cy)
-    e1[..., k] = np.where(regular, np.arctan2(mij, mii), 0.0)
-    e2[..., i] = np.where(regular, np.arctan2(-mjk, -mkk), e1[..., i])
-    e2[..., j] = np.where(regular, np.arctan2(-mik, -cy), e1[..., j])
-    e2[..., k] = np.where(regular, np.arctan2(-mij, -mii), 0.0)
-    if parity:
-        e1, e2 = -e1, -e2
-    return e1, e2
+    sign = -1.0 if parity else 1.0
+    w, v = q[..., 0], q[..., 1:]
+    qi, qj, qk = v[..., i], v[..., j], sign * v[..., k]
+    a, b, c, d = w - qj, qi + qk, qj + w, qk - qi  # the quaternion turned to a proper-Euler axis set
+    mid = 2.0 * np.arctan2(np.hypot(c, d), np.hypot(a, b))  # in [0, pi]: the middle angle + pi/2
+    half_sum, half_diff = np.arctan2(b, a), np.arctan2(d, c)
+    e1 = np.empty(q.shape[:-1] + (3,))
+    e1[..., i] = half_sum - half_diff
+    e1[..., j] = mid - 0.5 * np.pi
+    e1[..., k] = sign * (half_sum + half_diff)
+    # gimbal lock: cos(middle) = sin(mid) at most _GIMBAL; the outer angles merge into one
+    lock = np.minimum(mid, np.pi - mid) <= _GIMBAL
+    if lock.any():
+        low = mid <= 0.5 * np.pi
+        e1[..., i] = np.where(lock, np.where(low, 2.0 * half_sum, -2.0 * half_diff), e1[..., i])
+        e1[..., k] = np.where(lock, 0.0, e1[..., k])
+    e1 = _wrap_pi(e1)
+    e2 = np.where(lock[..., None], e1, _other(e1, j))
+    return e1, e2, lock
+
+
+def _other(e: np.ndarray, j: int) -> np.ndarray:
+    """The other Euler triple of the same rotations: (a + pi, pi - b, c + pi), in (-pi, pi]."""
+    out = e + np.pi
+    out[..., j] = np.pi - e[..., j]
+    return _wrap_pi(out)
+
+
+def _split_lock(e: np.ndarray, lock: np.ndarray, ref: np.ndarray, order: str) -> np.ndarray:
+    """At a gimbal lock only e_i - s e_k is defined (s = +-1 by the lock's side and the
+    order's parity): take e_k from ``ref`` (a neighbour or ``compat``) and move e_i with it."""
+    if not lock.any():
+        return e
+    (i, j, k), parity = _order(order)
+    s = np.sign(e[..., j]) * (-1.0 if parity else 1.0)
+    shift = np.where(lock, ref[..., k] - e[..., k], 0.0)
+    out = e.copy()
+    out[..., k] = e[..., k] + shift
+    out[..., i] = e[..., i] + s * shift
+    return out
 
 
 def _wrap_to(e: np.ndarray, ref: np.ndarray) -> np.ndarray:
@@ -113,42 +149,12 @@ def to_euler(q, order: str = "XYZ", compat=None) -> np.ndarray:
     differences after 2 pi wrapping); without it the triple with the smallest angles.
     """
     q = as_quaternions(q, "q")
-    e1, e2 = _two_solutions(to_matrix(q), order)
+    e1, e2, lock = _solutions(q, order)
+    if compat is not None and lock.any():  # the split of the locked angles from compat
+        ref = np.broadcast_to(_as_euler(compat, "compat"), e1.shape)
+        e1 = _split_lock(e1, lock, ref, order)
+        e2 = np.where(lock[..., None], _other(e1, _order(order)[0][1]), e2)
     return _choose(e1, e2, compat)[0]
-
-
-def _matrix_entry(w, v, r: int, c: int) -> np.ndarray:
-    """Entry m[r, c] of the rotation matrix of unit quaternions given as rows (w (n,), v (3, n))."""
-    if r == c:
-        a, b = (x for x in range(3) if x != r)
-        return 1.0 - 2.0 * (v[a] * v[a] + v[b] * v[b])
-    k = 3 - r - c
-    wk = w * v[k]
-    return 2.0 * (v[r] * v[c] - wk if (c - r) % 3 == 1 else v[r] * v[c] + wk)
-
-
-def _two_solutions_rows(q: np.ndarray, order: str) -> tuple[np.ndarray, np.ndarray]:
-    """``_two_solutions`` of unit quaternions q (n, 4) as rows (3, n), from the five (seven
-    at gimbal lock) matrix entries Blender reads, without building the matrices."""
-    (i, j, k), parity = _order(order)
-    rows = np.ascontiguousarray(q.T)
-    w, v = rows[0], rows[1:]
-    mii, mij = _matrix_entry(w, v, i, i), _matrix_entry(w, v, j, i)
-    mjk, mkk = _matrix_entry(w, v, k, j), _matrix_entry(w, v, k, k)
-    mik = _matrix_entry(w, v, k, i)
-    cy = np.hypot(mii, mij)
-    e1 = np.empty((3, q.shape[0]))
-    e2 = np.empty_like(e1)
-    e1[i], e1[j], e1[k] = np.arctan2(mjk, mkk), np.arctan2(-mik, cy), np.arctan2(mij, mii)
-    e2[i], e2[j], e2[k] = np.arctan2(-mjk, -mkk), np.arctan2(-mik, -cy), np.arctan2(-mij, -mii)
-    lock = cy <= _GIMBAL
-    if lock.any():
-        e1[i] = np.where(lock, np.arctan2(-_matrix_entry(w, v, j, k), _matrix_entry(w, v, j, j)), e1[i])
-        e1[k][lock] = 0.0
-        e2[i][lock], e2[j][lock], e2[k][lock] = e1[i][lock], e1[j][lock], 0.0
-    if parity:
-        e1, e2 = -e1, -e2
-    return e1, e2
 
 
 def _unit_sequence(q) -> np.ndarray:
@@ -170,7 +176,24 @@ def to_euler_sequence(q, order: str = "XYZ", compat=None) -> np.ndarray:
     the 2 pi wrapping a running sum.
     """
     q = _unit_sequence(q)
-    e1, e2 = _two_solutions_rows(q, order)
+    e1, e2, lock = _solutions(q, order)
+    out = _continuous(e1.T, e2.T, compat)
+    if lock.any() and not lock.all():
+        # a locked sample takes the split of its outer angles from the last unlocked one
+        # before it (the first unlocked one after it, for a leading run), then all again
+        idx = np.arange(lock.size)
+        before = np.maximum.accumulate(np.where(lock, -1, idx))
+        after = np.minimum.accumulate(np.where(lock, lock.size, idx)[::-1])[::-1]
+        src = np.where(before >= 0, before, after)
+        fixed = _split_lock(e1, lock, out[src], order)
+        other = np.where(lock[:, None], _other(fixed, _order(order)[0][1]), e2)
+        out = _continuous(fixed.T, other.T, compat)
+    return out
+
+
+def _continuous(e1: np.ndarray, e2: np.ndarray, compat) -> np.ndarray:
+    """The running branch choice and 2 pi wrapping of ``to_euler_sequence`` over the two
+    triples as rows (3, n)."""
     first, start2 = _choose(e1[:, 0], e2[:, 0], compat)
     turn = 2 * np.pi
     # swap[i]: the branch changes from sample i-1 to i (e2[i] nearer e1[i-1] than e1[i] is)
@@ -181,12 +204,12 @@ def to_euler_sequence(q, order: str = "XYZ", compat=None) -> np.ndarray:
     other -= np.round(other / turn) * turn
     np.abs(same, out=same)
     np.abs(other, out=other)
-    swap = np.empty(q.shape[0], dtype=bool)
+    swap = np.empty(e1.shape[1], dtype=bool)
     swap[0] = bool(start2)
     np.greater(same[0] + same[1] + same[2], other[0] + other[1] + other[2], out=swap[1:])
     branch = np.logical_xor.accumulate(swap)
     raw = np.where(branch, e2, e1)
-    out = np.empty((q.shape[0], 3))
+    out = np.empty((e1.shape[1], 3))
     out[0] = first
     steps = np.diff(raw, axis=1)
     steps -= np.round(steps / turn) * turn

@@ -163,19 +163,32 @@ class PiecewiseBezier:
         return out
 
     def __call__(self, t) -> np.ndarray:
-        """Points on the curve, shape t.shape + (d,)."""
+        """Points on the curve, shape t.shape + (d,); t.shape for a scalar channel."""
+        return self._shaped(self.evaluate(t))
+
+    def evaluate(self, t) -> np.ndarray:
+        """Points on the curve, shape t.shape + (d,) always (a scalar channel keeps d = 1)."""
         seg, u = self.segment_index(t)
         h = self._homogeneous(seg, u, 0)
         if self._weights is None:
             return h
         return h[..., :-1] / h[..., -1:]
 
+    def _shaped(self, values: np.ndarray) -> np.ndarray:
+        """The public shape: the trailing (1,) dropped for a scalar channel."""
+        return values[..., 0] if self.scalar else values
+
     def derivative(self, t, order: int = 1) -> np.ndarray:
-        """order-th derivative with respect to t, shape t.shape + (d,).
+        """order-th derivative with respect to t, shape t.shape + (d,) (t.shape for a
+        scalar channel).
 
         Polynomial curves give zeros above their degree; rational curves use the
         Leibniz rule on the homogeneous numerator. order 0 is the point itself.
         """
+        return self._shaped(self.evaluate_derivative(t, order))
+
+    def evaluate_derivative(self, t, order: int = 1) -> np.ndarray:
+        """``derivative`` with the shape t.shape + (d,) always."""
         if int(order) != order or order < 0:
             raise ValueError(f"order must be a non-negative integer, got {order}")
         order = int(order)
@@ -194,7 +207,7 @@ class PiecewiseBezier:
 
     def speed(self, t) -> np.ndarray:
         """|C'(t)|, shape t.shape: the integrand of arc length."""
-        return np.linalg.norm(self.derivative(t, 1), axis=-1)
+        return np.linalg.norm(self.evaluate_derivative(t, 1), axis=-1)
 
     def arclength(self, tol: float = 1e-10):
         """The arc-length table (``ArcLengthTable``) at relative tolerance ``tol``, built once

@@ -23,6 +23,7 @@ from .validation import as_increasing, as_parameters
 __all__ = ["ConstantAngularSpeed", "RotationCurve", "Slerp", "SphericalCatmullRom", "Squad"]
 
 FRAMES = ("world", "body")
+_STILL = 1e-60  # angular speeds below this times the mean one count as standing still
 SIDES = ("right", "left")
 
 
@@ -84,21 +85,26 @@ class RotationCurve(ABC):
     def _jets(self, t: np.ndarray, order: int, side: str) -> list[np.ndarray]:
         """[q, dq/dt, ...] up to ``order`` at times t (unnormalized q allowed): what each curve defines."""
 
+    def _shaped_jets(self, t, order: int, side: str) -> list[np.ndarray]:
+        """``_jets`` with every output of shape t.shape + (4,) (the shape rule)."""
+        shape = np.shape(t) + (4,)
+        return [np.reshape(x, shape) for x in self._jets(t, order, side)]
+
     # --------------------------------------------------------- evaluation
     def __call__(self, t, side: str = "right") -> np.ndarray:
         """Unit quaternions t.shape + (4,) at times t (domain-clamped within 1e-12)."""
-        q = self._jets(t, 0, side)[0]
+        q = self._shaped_jets(t, 0, side)[0]
         return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
     def derivatives(self, t, order: int = 2, side: str = "right") -> list[np.ndarray]:
         """[q, dq/dt, d2q/dt2][: order + 1] at times t, each t.shape + (4,), exact."""
         if order not in (0, 1, 2):
             raise ValueError(f"order must be 0, 1 or 2, got {order}")
-        return self._jets(t, order, side)
+        return self._shaped_jets(t, order, side)
 
     def angular_velocity(self, t, frame: str = "world", side: str = "right") -> np.ndarray:
         """Angular velocity t.shape + (3,) in rad per unit time (world: 2 q' q*, body: 2 q* q')."""
-        q, dq = self._jets(t, 1, side)
+        q, dq = self._shaped_jets(t, 1, side)
         return 2.0 * _frame_product(q, dq, frame)
 
     def angular_acceleration(self, t, frame: str = "world", side: str = "right") -> np.ndarray:
@@ -107,12 +113,12 @@ class RotationCurve(ABC):
         World frame: 2 q'' q*; body frame: 2 q* q'' (each the derivative of the angular
         velocity in its own frame).
         """
-        q, _, ddq = self._jets(t, 2, side)
+        q, _, ddq = self._shaped_jets(t, 2, side)
         return 2.0 * _frame_product(q, ddq, frame)
 
     def speed(self, t) -> np.ndarray:
         """Angular speed |omega| (rad per unit time), shape t.shape: the arc-length integrand."""
-        q, dq = self._jets(t, 1, "right")
+        q, dq = self._shaped_jets(t, 1, "right")
         return 2.0 * np.linalg.norm(dq, axis=-1) / np.linalg.norm(q, axis=-1)
 
     def total_angle(self, tol: float = 1e-10) -> float:
@@ -373,9 +379,13 @@ class ConstantAngularSpeed(RotationCurve):
             w = 2.0 * multiply(dq, conjugate(q))[..., 1:]
             acc = 2.0 * multiply(ddq, conjugate(q))[..., 1:]
             sigma = np.linalg.norm(w, axis=-1)
-            safe = np.maximum(sigma, 1e-300)
+            # where the curve stands still the slopes of tau(s) are infinite: such intervals are
+            # ``slow`` (the table's inverse serves them), so their slopes are set to 0, not
+            # computed (1 / sigma^3 overflows, and 0 / 0 at a hold made NaN)
+            live = sigma > _STILL * self.angular_speed
+            safe = np.where(live, sigma, 1.0)
             dsigma = np.sum(w * acc, axis=-1) / safe
-            coef.append((sigma, 1.0 / safe, -dsigma / safe**3))
+            coef.append((sigma, np.where(live, 1.0 / safe, 0.0), np.where(live, -dsigma / safe**3, 0.0)))
         h = np.diff(s_nodes)
         slow = (np.minimum(coef[0][0], coef[1][0]) < 1e-6 * self.angular_speed) | (h <= 0)
         return nodes, s_nodes, h, coef[0][1:], coef[1][1:], slow
@@ -424,14 +434,17 @@ class ConstantAngularSpeed(RotationCurve):
             return jets
         q, dq = jets[0], jets[1]
         sigma = 2.0 * np.linalg.norm(dq, axis=-1) / np.linalg.norm(q, axis=-1)
-        sigma = np.maximum(sigma, 1e-300)
-        dtau = c / sigma
+        # at an instant where the original curve stands still (sigma = 0) the re-timed one passes
+        # through in no time: its derivatives there are reported as 0 (not 0 * infinity = NaN)
+        live = sigma > _STILL * c
+        safe = np.where(live, sigma, 1.0)
+        dtau = np.where(live, c / safe, 0.0)
         out = [q, dq * dtau[..., None]]
         if order > 1:
             ddq = jets[2]
             w = multiply(dq, conjugate(q))[..., 1:]
             acc = multiply(ddq, conjugate(q))[..., 1:]
-            dsigma = 4.0 * np.sum(w * acc, axis=-1) / sigma  # d|omega|/dtau, omega = 2 w, alpha = 2 acc
-            ddtau = -c * c * dsigma / sigma**3
+            dsigma = 4.0 * np.sum(w * acc, axis=-1) / safe  # d|omega|/dtau, omega = 2 w, alpha = 2 acc
+            ddtau = np.where(live, -c * c * dsigma / safe**3, 0.0)
             out.append(ddq * (dtau**2)[..., None] + dq * ddtau[..., None])
         return out

@@ -351,13 +351,13 @@ class KeyedSpeed(SpeedProfile):
         return KeyedSpeed.from_curve(scaled)
 
     def _distance(self, u):
-        return self.distance_curve(u + self.start)[..., 0]
+        return self.distance_curve.evaluate(u + self.start)[..., 0]
 
     def _speed(self, u):
-        return np.maximum(self.speed_curve(u + self.start)[..., 0], 0.0)
+        return np.maximum(self.speed_curve.evaluate(u + self.start)[..., 0], 0.0)
 
     def _accel(self, u):
-        return self.speed_curve.derivative(u + self.start, 1)[..., 0]
+        return self.speed_curve.evaluate_derivative(u + self.start, 1)[..., 0]
 
 
 # ----------------------------------------------------------------- onto a path

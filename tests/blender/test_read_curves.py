@@ -304,8 +304,8 @@ def evaluated_curves(ob, channels=("tilt", "radius")):
 def compare(path, blender, tol=1e-5):
     assert blender["position"].shape[0] == path.samples.size, (blender["position"].shape, path.samples.size)
     err = np.abs(path.curve(path.samples) - blender["position"]).max()
-    tilt = np.abs(path.tilt(path.samples)[:, 0] - blender["tilt"]).max()
-    radius = np.abs(path.radius(path.samples)[:, 0] - blender["radius"]).max()
+    tilt = np.abs(np.reshape(path.tilt(path.samples), -1) - blender["tilt"]).max()
+    radius = np.abs(np.reshape(path.radius(path.samples), -1) - blender["radius"]).max()
     assert err < tol and tilt < tol and radius < tol, (err, tilt, radius)
     return err, tilt, radius
 
@@ -383,8 +383,8 @@ def test_curves_nurbs_orders_and_modes_sweep(scene):
         ob = new_curves_object("NURBS", pts, attrs, {"nurbs_weight": ("FLOAT", RNG.uniform(0.3, 3, n))},
                                name=f"N{cases}")
         path = read_path(ob)
-        worst = max(worst, compare(path, evaluated_curves(ob, channels=("tilt",)) | {"radius": path.radius(
-            path.samples)[:, 0]})[0])
+        worst = max(worst, compare(path, evaluated_curves(ob, channels=("tilt",)) | {"radius": np.reshape(path.radius(
+            path.samples), -1)})[0])
         cases += 1
     print(f"\nCurves NURBS sweep: {cases} cases, max error {worst:.2e}")
     assert cases > 60

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import splines
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
 from scipy.interpolate import BSpline as ScipyBSpline
@@ -538,8 +538,14 @@ def test_bad_tables():
 coords = st.floats(-3, 3, allow_nan=False, width=32)
 
 
+NEAR_CUSP = [(0, 0, 0), (0, 0, 0), (0, float(np.float32(1e-6)), 1.744140625), (0, 0, 1)]  # issue 16
+CUSP = [(0, 0, 0), (0, 0, 0), (0, 0, 1.744140625), (0, 0, 1)]  # straight out and back
+
+
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.tuples(coords, coords, coords), min_size=4, max_size=4), st.booleans(), st.booleans())
+@example(NEAR_CUSP, False, False)
+@example(CUSP, False, False)
 def test_any_cubic_segment(points, pinch_start, pinch_end):
     """Any cubic (coincident handles, straight, looped, cusped): fast and protocol paths
     agree with scipy quad, and the inverse round-trips."""

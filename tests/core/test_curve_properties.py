@@ -161,9 +161,11 @@ def test_hermite_interpolates_values_and_tangents():
 def test_scalar_channel_shape():
     curve = CatmullRom([0.0, 1.0, 3.0, 2.0], alpha=0.0)
     assert curve.dim == 1 and curve.scalar
-    assert curve(1.0).shape == (1,)
-    assert curve(np.zeros((4, 5))).shape == (4, 5, 1)
-    assert curve(2.0)[0] == pytest.approx(3.0, abs=1e-15)
+    # the shape rule: t.shape + (d,), with (d,) dropped for a scalar channel from 1-D input
+    assert curve(1.0).shape == ()
+    assert curve(np.zeros((4, 5))).shape == (4, 5)
+    assert curve(2.0) == pytest.approx(3.0, abs=1e-15)
+    assert curve.evaluate(np.zeros((4, 5))).shape == (4, 5, 1)  # rows kept on request
 
 
 def test_split_reverse_elevate_concatenate():

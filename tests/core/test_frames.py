@@ -179,7 +179,7 @@ def test_tilt_rolls_right_handed_about_the_tangent():
     tilt = Polyline(np.array([0.0, 2.0, -1.0, 0.5, 3.0, 0.0])).reparameterized(path.breakpoints)
     plain = path_orientation(path)(t)
     rolled = path_orientation(path, tilt=tilt)(t)
-    angle = tilt(t)[:, 0]
+    angle = np.reshape(tilt(t), t.shape)
     tan, n = plain[..., :, 1], plain[..., :, 2]  # forward Y, up Z
     expect = np.cos(angle)[:, None] * n + np.sin(angle)[:, None] * np.cross(tan, n)
     np.testing.assert_allclose(rolled[..., :, 2], expect, atol=1e-13)

@@ -5,11 +5,15 @@ ValueError; and random paths: orthonormal frames, arc-length round trip."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from addon.core import CatmullRom, path_orientation, rotation_curve
 from addon.core.quaternion import angle_between
+
+# issue 17: a hold (zero angular speed) made 0 / 0 in the constant-speed re-timing
+pytestmark = pytest.mark.filterwarnings("error::RuntimeWarning")
 
 EXAMPLES = 120
 INTERPOLATING = ("slerp", "squad", "catmull_rom", "cumulative_catmull_rom", "c2")

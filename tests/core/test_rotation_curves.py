@@ -185,10 +185,10 @@ def test_cumulative_bspline_about_one_axis_is_the_euclidean_bspline_of_angles(de
     curve = CumulativeBSpline(q, degree, clamped=True)
     scalar = BSpline(angles, degree, clamped=True)
     tt = np.linspace(*curve.domain, 501)
-    ref = Q.from_axis_angle(axis, scalar(tt)[:, 0])
+    ref = Q.from_axis_angle(axis, scalar(tt))
     assert _angle(curve(tt), ref).max() < 1e-13
     w = curve.angular_velocity(tt)
-    np.testing.assert_allclose(w, scalar.derivative(tt) * axis / np.linalg.norm(axis), atol=1e-12)
+    np.testing.assert_allclose(w, scalar.derivative(tt)[:, None] * axis / np.linalg.norm(axis), atol=1e-12)
 
 
 def test_cumulative_curves_are_invariant_to_the_world_frame():
@@ -407,3 +407,21 @@ def test_constant_angular_speed_lands_on_original_breakpoints():
         # same direction of turn on the same side of each key
         cos = np.sum(w_re * w_or, axis=-1) / (np.linalg.norm(w_re, axis=-1) * np.linalg.norm(w_or, axis=-1))
         assert (cos > 1 - 1e-9).all()
+
+
+@pytest.mark.filterwarnings("error::RuntimeWarning")
+@pytest.mark.parametrize("method", sorted(ROTATION_METHODS))
+def test_constant_angular_speed_through_a_hold_is_clean(method):
+    # issue 17: a repeated key (a hold: zero angular speed) made 0 / 0 and NaN in the
+    # re-timing's inverse (RuntimeWarning); every value and derivative stays finite
+    q = Q.from_rotation_vector(np.array([[0, 0, 0], [0, 0, 0], [0.5, 0.2, 0], [0.5, 0.2, 0], [1, 0, 0.3]]))
+    t = np.array([0.0, 1.0, 2.0, 3.0, 4.0])
+    curve = rotation_curve(method, t, q, constant_angular_speed=True)
+    tt = np.linspace(0.0, 4.0, 41)
+    for d in curve.derivatives(tt, 2):
+        assert np.isfinite(d).all()
+    turned = np.linalg.norm(curve.angular_velocity(tt[1:-1]), axis=-1)
+    # where it moves, it moves at the one constant rate
+    moving = turned > 1e-9
+    assert moving.sum() >= 30
+    np.testing.assert_allclose(turned[moving], curve.angular_speed, rtol=1e-7)

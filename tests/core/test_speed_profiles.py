@@ -129,7 +129,7 @@ def test_keyed_speed_never_negative_on_random_keys():
         speeds = RNG.uniform(0, 1, n) ** 4 * 10  # many near-zero keys next to large ones
         prof = KeyedSpeed(times, speeds)
         t = np.linspace(times[0], times[-1], 3000)
-        assert prof.speed_curve(t)[:, 0].min() >= -1e-14 * speeds.max()
+        assert prof.speed_curve(t).min() >= -1e-14 * speeds.max()
         assert (np.diff(prof.distance(t)) >= -1e-12).all()
 
 
@@ -150,12 +150,12 @@ def test_keyed_speed_from_curve_exact_and_checked():
     curve = PiecewiseBezier([0.0, 2.0, 3.0], ctrl, scalar=True)
     prof = KeyedSpeed.from_curve(curve)
     for t in (0.3, 1.7, 2.0, 2.9, 3.0):
-        ref = quad(lambda u: curve(u)[0], 0, t, epsabs=0, epsrel=1e-13)[0]
+        ref = quad(lambda u: float(curve(u)), 0, t, epsabs=0, epsrel=1e-13)[0]
         assert prof.distance(t) == pytest.approx(ref, rel=1e-13)
     # a Catmull-Rom through non-negative keys that overshoots below zero is rejected
     keys = np.array([4.0, 0.05, 0.0, 0.05, 4.0])
     overshoot = CatmullRom(keys, alpha=0.0)
-    assert overshoot(np.linspace(*overshoot.domain, 2001))[:, 0].min() < 0  # it really does dip
+    assert overshoot(np.linspace(*overshoot.domain, 2001)).min() < 0  # it really does dip
     with pytest.raises(ValueError, match="goes negative"):
         KeyedSpeed.from_curve(overshoot)
     with pytest.raises(ValueError, match="scalar"):
