@@ -1,8 +1,14 @@
 """Spline Motion core: exact splines in numpy (no bpy, no mathutils).
 
-Every curve type is a constructor onto one canonical form, ``PiecewiseBezier``.
+Every curve type is a constructor onto one canonical form, ``PiecewiseBezier``. The shape
+rule: ``curve(t)`` has shape ``t.shape + (d,)`` (rotation curves: ``t.shape + (4,)``), with
+``(d,)`` dropped for a scalar channel built from 1-D input. Quaternion helpers (``(..., 4)``
+arrays in Blender's order (w, x, y, z), broadcast over leading axes) are in ``quaternion``.
 """
 
+__version__ = "0.1.0"  # the extension's version (blender_manifest.toml)
+
+from . import quaternion
 from .arclength import ArcLengthCurve, ArcLengthTable, equal_arc_parameters, points_at_distances
 from .bezier import Bezier, Polyline
 from .bspline import NURBS, BSpline, uniform_knots
@@ -19,6 +25,8 @@ from .rotation_methods import ROTATION_METHODS, rotation_curve
 from .speed_profiles import ConstantSpeed, EaseInOut, KeyedSpeed, SpeedProfile, parameters_at_times, path_distance
 
 __all__ = [
+    "__version__",
+    "quaternion",
     "ConstantAngularSpeed",
     "CumulativeBezier",
     "CumulativeBSpline",

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from .piecewise import PiecewiseBezier
 from .validation import as_parameters
 
 __all__ = ["ArcLengthCurve", "ArcLengthTable", "equal_arc_parameters", "points_at_distances"]
@@ -299,10 +298,14 @@ class _BezierKernel:
 
 
 
-def _kernel_for(curve):
-    from .piecewise import PiecewiseBezier
+def _is_bezier_form(curve) -> bool:
+    """A ``PiecewiseBezier`` whose speed is its own (not overridden): known by the mark on its
+    ``speed`` method, so this module needs no import of ``piecewise`` (which imports it)."""
+    return bool(getattr(getattr(type(curve), "speed", None), "bezier_form_speed", False))
 
-    if isinstance(curve, PiecewiseBezier) and type(curve).speed is PiecewiseBezier.speed:
+
+def _kernel_for(curve):
+    if _is_bezier_form(curve):
         # |C'|^2 in the monomial basis squares the conditioning of the derivative: exact to
         # about 1e-15 up to these degrees (measured), beyond them speed(t) is more accurate
         if curve.degree <= (3 if curve.is_rational else 5):
@@ -313,6 +316,14 @@ def _kernel_for(curve):
 # ------------------------------------------------------------------------ the table
 class ArcLengthTable:
     """Arc length s(t) of a curve and its inverse t(s), built once and reused.
+
+    >>> from addon.core import NURBS
+    >>> w = 0.5 ** 0.5  # the exact unit circle: 9 points, degree 2
+    >>> circle = NURBS([[1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [-1, -1], [0, -1], [1, -1], [1, 0]], 2,
+    ...                [0, 0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 4], [1, w, 1, w, 1, w, 1, w, 1])
+    >>> table = circle.arclength()
+    >>> round(table.length, 12), round(float(table.t(table.length / 4)), 12)  # a quarter of the way
+    (6.28318530718, 1.0)
 
     Parameters
     ----------
@@ -514,7 +525,7 @@ class ArcLengthTable:
         varies on the scale on which w does, which can be far below a segment (extreme
         weights), so each panel then sees a gently varying integrand."""
         curve = self.curve
-        if not (isinstance(curve, PiecewiseBezier) and curve.is_rational):
+        if not (_is_bezier_form(curve) and curve.is_rational):
             return np.zeros(0)
         from .bernstein import bernstein_basis
 
@@ -542,7 +553,7 @@ class ArcLengthTable:
         over. The chords of a panel can never be longer than its arc; where they are, the
         panel is cut into ``chords`` pieces and the table rebuilt (a few rounds at most)."""
         curve = self.curve
-        if not (isinstance(curve, PiecewiseBezier) and curve.is_rational):
+        if not (_is_bezier_form(curve) and curve.is_rational):
             return
         x = np.linspace(0.0, 1.0, chords + 1)
         for _ in range(rounds):

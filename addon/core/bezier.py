@@ -42,6 +42,12 @@ class Polyline(PiecewiseBezier):
     """Straight segments through points (n, d), segment i over t in [i, i+1].
 
     ``cyclic`` adds the closing segment back to the first point.
+
+    >>> line = Polyline([[0.0, 0.0], [3.0, 4.0]])
+    >>> line(0.5).tolist(), line.length()
+    ([1.5, 2.0], 5.0)
+    >>> Polyline([0.0, 2.0, 1.0])(1.5).item()  # 1-D input: a scalar channel, shape t.shape
+    1.5
     """
 
     def __init__(self, points, cyclic: bool = False):

@@ -20,7 +20,7 @@ from .bernstein import bernstein_basis
 from .bspline import uniform_knots
 from .bspline_basis import basis_functions, check_knots, nonempty_spans
 from .hermite import KochanekBartels
-from .quaternion import _exp_vec, as_quaternions, conjugate, make_continuous, multiply, rotate
+from .quaternion import as_quaternions, conjugate, exp_vector, make_continuous, multiply, rotate
 from .quaternion_jets import jconst, jexp_fixed, jmul
 from .rotation_curves import FRAMES, RotationCurve, _local, check_keys, relative_logs
 from .validation import as_increasing, check_finite
@@ -266,8 +266,8 @@ def hermite_controls(t: np.ndarray, q: np.ndarray, w_out: np.ndarray, w_in: np.n
     m = t.size - 1
     ctrl = np.empty((3 * m + 1, 4))
     ctrl[0::3] = q
-    ctrl[1::3] = multiply(q[:-1], _exp_vec(w_out[:-1] * h / 6))
-    ctrl[2::3] = multiply(q[1:], _exp_vec(-w_in[1:] * h / 6))
+    ctrl[1::3] = multiply(q[:-1], exp_vector(w_out[:-1] * h / 6))
+    ctrl[2::3] = multiply(q[1:], exp_vector(-w_in[1:] * h / 6))
     return ctrl
 
 

@@ -146,7 +146,13 @@ def to_euler(q, order: str = "XYZ", compat=None) -> np.ndarray:
     """Euler angles (..., 3) of quaternions (..., 4), as ``Quaternion.to_euler(order, compat)``.
 
     ``compat`` (broadcastable to (..., 3)) picks the triple nearest it (sum of absolute
-    differences after 2 pi wrapping); without it the triple with the smallest angles.
+    differences after 2 pi wrapping); without it the triple with the smallest angles. At
+    gimbal lock only one combination of the outer angles is defined: the last axis' angle
+    is 0 (as Blender), or with ``compat`` it is taken from ``compat``.
+
+    >>> import numpy as np
+    >>> to_euler(from_euler([0.1, 0.2, 0.3], "XYZ"), "XYZ").round(12).tolist()
+    [0.1, 0.2, 0.3]
     """
     q = as_quaternions(q, "q")
     e1, e2, lock = _solutions(q, order)

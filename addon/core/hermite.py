@@ -142,6 +142,13 @@ class CatmullRom(PiecewiseBezier):
     tangents: "natural" (second derivative zero, as the ``splines`` package) or
     "duplicate" (a phantom key repeating the end point, as Blender's Curves).
     Cyclic curves close through the first point, domain [0, t_n].
+
+    >>> import numpy as np
+    >>> curve = CatmullRom([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]])
+    >>> curve(curve.breakpoints).round(12).tolist()  # through every point
+    [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]]
+    >>> curve(np.zeros((2, 5))).shape
+    (2, 5, 3)
     """
 
     def __init__(self, points, alpha: float = 0.5, cyclic: bool = False, ends: str = "natural"):

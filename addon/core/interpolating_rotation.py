@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from .cumulative import CumulativeNURBS, _reverse_cumsum
-from .quaternion import _exp_vec, _log_vec, conjugate, cumulative_product, multiply, rotate
+from .quaternion import conjugate, cumulative_product, exp_vector, log_vector, multiply, rotate
 from .rotation_curves import check_keys, relative_logs
 
 __all__ = ["InterpolatingBSpline"]
@@ -106,7 +106,7 @@ def _branch_log(d: np.ndarray, reference: np.ndarray) -> np.ndarray:
     """Logs (..., 3) of quaternions d (either sign), on the branch (theta + k pi) along the
     same axis nearest ``reference``: a step may exceed 180 degrees smoothly."""
     d = np.where(d[..., :1] < 0, -d, d)
-    omega = _log_vec(d)
+    omega = log_vector(d)
     theta = np.linalg.norm(omega, axis=-1)
     safe = theta > 1e-300
     axis = np.where(safe[..., None], omega / np.where(safe, theta, 1.0)[..., None], 0.0)
@@ -186,16 +186,16 @@ class InterpolatingBSpline(CumulativeNURBS):
         out = np.empty(w1.shape)
         b0, bm = self._end0, self._endm
         out[..., 0, :] = b0[0] * w1[..., 0, :] + b0[1] * w2[..., 0, :]
-        last_w1 = rotate(conjugate(_exp_vec(w2[..., -1, :])), w1[..., -1, :])  # in the end's body frame
+        last_w1 = rotate(conjugate(exp_vector(w2[..., -1, :])), w1[..., -1, :])  # in the end's body frame
         out[..., -1, :] = bm[0] * last_w1 + bm[1] * w2[..., -1, :]
         if self._beta.shape[0]:
             inner = slice(1, -1)
             beta = self._beta
-            q = multiply(multiply(c0[..., inner, :], _exp_vec(beta[:, :1] * w1[..., inner, :])),
-                         _exp_vec(beta[:, 1:] * w2[..., inner, :]))
+            q = multiply(multiply(c0[..., inner, :], exp_vector(beta[:, :1] * w1[..., inner, :])),
+                         exp_vector(beta[:, 1:] * w2[..., inner, :]))
             miss = multiply(conjugate(q), keys)
             miss = np.where(miss[..., :1] < 0, -miss, miss)
-            out[..., inner, :] = _log_vec(miss / np.linalg.norm(miss, axis=-1, keepdims=True))
+            out[..., inner, :] = log_vector(miss / np.linalg.norm(miss, axis=-1, keepdims=True))
         return out
 
     def _residual(self, ctrl: np.ndarray, ref: np.ndarray, keys: np.ndarray) -> np.ndarray:
@@ -275,7 +275,7 @@ class InterpolatingBSpline(CumulativeNURBS):
         points = np.concatenate([path[:1], inner, path[-1:]])
         # each control as an offset from its nearest key (no drift along the chain)
         near = self._near
-        ctrl = multiply(keys[near], _exp_vec(points - path[near]))
+        ctrl = multiply(keys[near], exp_vector(points - path[near]))
         ctrl[0], ctrl[-1] = keys[0], keys[-1]
         return ctrl, self._steps(ctrl, np.concatenate([np.zeros((1, 3)), np.diff(points, axis=0)]))
 
@@ -304,7 +304,7 @@ class InterpolatingBSpline(CumulativeNURBS):
             lam = first = min(1.0, radius / biggest) if biggest > 0 else 1.0
             while True:  # backtracking on |F|^2 (Armijo)
                 trial = ctrl.copy()
-                trial[1:-1] = multiply(ctrl[1:-1], _exp_vec(lam * delta))
+                trial[1:-1] = multiply(ctrl[1:-1], exp_vector(lam * delta))
                 trial_ref = self._steps(trial, ref)
                 new_res = self._residual(trial, trial_ref, keys)
                 new_size = float(np.sum(new_res * new_res))
@@ -352,13 +352,13 @@ class InterpolatingBSpline(CumulativeNURBS):
 
     @staticmethod
     def _scaled_keys(q: np.ndarray, rho: np.ndarray, lam: float) -> np.ndarray:
-        return _chain(q[0], _exp_vec(lam * rho))
+        return _chain(q[0], exp_vector(lam * rho))
 
     def _scaled_controls(self, ctrl, ref, old_keys, keys, factor):
         """Controls for new keys: each one's offset from its nearest key scaled by ``factor``."""
         near = self._near
-        offset = _log_vec(_hemisphere(multiply(conjugate(old_keys[near]), ctrl)))
-        out = multiply(keys[near], _exp_vec(factor * offset))
+        offset = log_vector(_hemisphere(multiply(conjugate(old_keys[near]), ctrl)))
+        out = multiply(keys[near], exp_vector(factor * offset))
         out[0], out[-1] = keys[0], keys[-1]
         return out, self._steps(out, ref * factor)
 
@@ -367,7 +367,7 @@ class InterpolatingBSpline(CumulativeNURBS):
         """Install controls; each step omega_i takes the log branch nearest ``reference``
         (so a step may exceed 180 degrees smoothly) and the control signs follow it."""
         omega = _branch_log(multiply(conjugate(ctrl[:-1]), ctrl[1:]), reference[1:])
-        step = _exp_vec(omega)
+        step = exp_vector(omega)
         flip = np.sum(multiply(ctrl[:-1], step) * ctrl[1:], axis=-1) < 0
         sign = np.where(np.concatenate([[False], flip]).cumsum() % 2 == 1, -1.0, 1.0)
         self.control_rotations = ctrl * sign[:, None]

@@ -14,6 +14,7 @@ from math import comb
 
 import numpy as np
 
+from .arclength import ArcLengthTable
 from .bernstein import bernstein_to_monomial, de_casteljau_split, elevate
 from .validation import as_parameters, check_finite
 
@@ -209,11 +210,11 @@ class PiecewiseBezier:
         """|C'(t)|, shape t.shape: the integrand of arc length."""
         return np.linalg.norm(self.evaluate_derivative(t, 1), axis=-1)
 
+    speed.bezier_form_speed = True  # arclength's exact fast path applies (a subclass's own speed has no mark)
+
     def arclength(self, tol: float = 1e-10):
         """The arc-length table (``ArcLengthTable``) at relative tolerance ``tol``, built once
         per tol and cached: ``.length``, ``.s(t)``, ``.t(s)``."""
-        from .arclength import ArcLengthTable
-
         cache = self.__dict__.setdefault("_arclength_tables", {})
         key = float(tol)
         if key not in cache:

@@ -21,12 +21,14 @@ __all__ = [
     "conjugate",
     "cumulative_product",
     "exp",
+    "exp_vector",
     "from_axis_angle",
     "from_matrix",
     "from_rotation_vector",
     "identity",
     "inverse",
     "log",
+    "log_vector",
     "make_continuous",
     "multiply",
     "normalize",
@@ -137,8 +139,15 @@ def log(q) -> np.ndarray:
     return out
 
 
-def _log_vec(q: np.ndarray) -> np.ndarray:
-    """Vector part of log for (near) unit quaternions, shape (..., 3); no validation."""
+def log_vector(q) -> np.ndarray:
+    """Vector part (..., 3) of log of (near) unit quaternions (..., 4): half the rotation
+    angle times the axis. No validation (the fast form used inside the curves).
+
+    >>> import numpy as np
+    >>> log_vector(np.array([np.cos(0.25), np.sin(0.25), 0.0, 0.0])).round(12)
+    array([0.25, 0.  , 0.  ])
+    """
+    q = np.asarray(q, dtype=float)
     v = q[..., 1:]
     s = np.linalg.norm(v, axis=-1)
     w = q[..., 0]
@@ -148,13 +157,19 @@ def _log_vec(q: np.ndarray) -> np.ndarray:
     return ratio[..., None] * v
 
 
-def _exp_vec(v: np.ndarray) -> np.ndarray:
-    """exp of the pure quaternion (0, v) for v (..., 3): a unit quaternion (..., 4)."""
+def exp_vector(v) -> np.ndarray:
+    """exp of the pure quaternions (0, v) for v (..., 3): unit quaternions (..., 4), the
+    rotation by angle 2|v| about v (the inverse of ``log_vector``). No validation."""
+    v = np.asarray(v, dtype=float)
     n = np.linalg.norm(v, axis=-1)
     out = np.empty(v.shape[:-1] + (4,))
     out[..., 0] = np.cos(n)
     out[..., 1:] = np.sinc(n / np.pi)[..., None] * v
     return out
+
+
+_log_vec = log_vector  # the former private names (kept importable)
+_exp_vec = exp_vector
 
 
 def angle_between(a, b) -> np.ndarray:

@@ -13,7 +13,7 @@ from math import factorial
 
 import numpy as np
 
-from .quaternion import _exp_vec, _log_vec, conjugate, multiply
+from .quaternion import conjugate, exp_vector, log_vector, multiply
 
 __all__ = ["jconst", "jexp", "jexp_fixed", "jlog", "jmul", "jscale", "jslerp"]
 
@@ -79,7 +79,7 @@ _ATANC = np.array([(-1.0) ** k / (2 * k + 1) for k in range(40)])  # atan(sqrt r
 def jexp(v: list) -> list:
     """exp of a pure-quaternion jet (vector part v (..., 3)): a unit quaternion jet (..., 4)."""
     if len(v) == 1:
-        return [_exp_vec(v[0])]
+        return [exp_vector(v[0])]
     x = jmul(v, v, _dot)
     x0 = x[0]
     small = x0 < 1.0
@@ -125,7 +125,7 @@ def jexp_fixed(omega: np.ndarray, c: list) -> list:
 def jlog(q: list) -> list:
     """Vector part of log of a unit-quaternion jet (w >= 0 expected): vector jet (..., 3)."""
     if len(q) == 1:
-        return [_log_vec(q[0])]
+        return [log_vector(q[0])]
     v = [a[..., 1:] for a in q]
     w = [a[..., 0] for a in q]
     x = jmul(v, v, _dot)

@@ -16,7 +16,8 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-from .quaternion import _log_vec, as_quaternions, conjugate, make_continuous, multiply
+from .arclength import ArcLengthTable
+from .quaternion import as_quaternions, conjugate, exp_vector, log_vector, make_continuous, multiply
 from .quaternion_jets import jconst, jexp_fixed, jmul, jslerp
 from .validation import as_increasing, as_parameters
 
@@ -38,7 +39,7 @@ def check_keys(times, quaternions, min_count: int) -> tuple[np.ndarray, np.ndarr
 
 def relative_logs(q: np.ndarray) -> np.ndarray:
     """log(q_i^-1 q_(i+1)) vector parts (n-1, 3): half-angle times axis, body frame."""
-    return _log_vec(multiply(conjugate(q[:-1]), q[1:]))
+    return log_vector(multiply(conjugate(q[:-1]), q[1:]))
 
 
 class RotationCurve(ABC):
@@ -123,8 +124,6 @@ class RotationCurve(ABC):
 
     def total_angle(self, tol: float = 1e-10) -> float:
         """Total angle turned over the domain (radians): the integral of the angular speed."""
-        from .arclength import ArcLengthTable
-
         return float(ArcLengthTable(self, tol=tol).length)
 
 
@@ -148,6 +147,13 @@ class Slerp(RotationCurve):
 
     Constant angular speed within each segment, the short way between keys; only C0
     at the keys. ``times`` (n,), ``quaternions`` (n, 4) in (w, x, y, z).
+
+    >>> import numpy as np
+    >>> half_turn_z = [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
+    >>> Slerp([0.0, 2.0], half_turn_z)(1.0).round(12).tolist()  # a quarter turn about z
+    [0.707106781187, 0.0, 0.0, 0.707106781187]
+    >>> round(Slerp([0.0, 2.0], half_turn_z).total_angle(), 12)  # radians
+    3.14159265359
     """
 
     def __init__(self, times, quaternions):
@@ -186,9 +192,9 @@ class Squad(RotationCurve):
         b = q[1:].copy()  # incoming inner quaternion of segment i (at key i+1)
         if n > 2:
             inner = (-v[1:] + v[:-1] * (h[1:] / h[:-1])[:, None]) * 0.25
-            a[1:] = multiply(q[1:-1], _exp(inner))
+            a[1:] = multiply(q[1:-1], exp_vector(inner))
             inner_b = -(v[1:] * (h[:-1] / h[1:])[:, None] - v[:-1]) * 0.25
-            b[:-1] = multiply(q[1:-1], _exp(inner_b))
+            b[:-1] = multiply(q[1:-1], exp_vector(inner_b))
         # Each inner quaternion takes the sign of its own key, and the inner slerps keep their
         # sign along the segment: continuous and C1 even where the quadrangle is wide (the
         # short way is taken at both ends, where it matters for the tangents).
@@ -196,7 +202,7 @@ class Squad(RotationCurve):
         b = np.where(np.sum(b * q[1:], axis=-1, keepdims=True) < 0, -b, b)
         self._a, self._b = a, b
         self._omega = v
-        self._mu = _log_vec(multiply(conjugate(a), b))
+        self._mu = log_vector(multiply(conjugate(a), b))
         # value path: q_i exp(u w) = cos(u |w|) q_i + sin(u |w|) q_i (0, w/|w|), per component
         self._fast = [_arc_table(q[:-1], v), _arc_table(a, self._mu)]
 
@@ -246,12 +252,6 @@ def _arc_values(table: tuple, seg: np.ndarray, u: np.ndarray) -> list[np.ndarray
     return [c * start[k][seg] + s * side[k][seg] for k in range(4)]
 
 
-def _exp(v: np.ndarray) -> np.ndarray:
-    from .quaternion import _exp_vec
-
-    return _exp_vec(v)
-
-
 class SphericalCatmullRom(RotationCurve):
     """Catmull-Rom on the sphere through keys (n >= 2) at non-uniform times, C1.
 
@@ -271,25 +271,25 @@ class SphericalCatmullRom(RotationCurve):
         n = q.shape[0]
         h = np.diff(t)
         # world-frame per-time rates of each step: log(q_i+1 q_i^-1) / h_i
-        rate = _log_vec(multiply(q[1:], conjugate(q[:-1]))) / h[:, None]
+        rate = log_vector(multiply(q[1:], conjugate(q[:-1]))) / h[:, None]
         ctrl = np.empty((n - 1, 4, 4))
         ctrl[:, 0], ctrl[:, 3] = q[:-1], q[1:]
         if n == 2:
-            step = _exp(rate[0] * h[0] / 3)
+            step = exp_vector(rate[0] * h[0] / 3)
             ctrl[0, 1] = multiply(step, q[0])
             ctrl[0, 2] = multiply(conjugate(step), q[1])
         else:
             dp, dn = h[:-1, None], h[1:, None]
             w = (dn * rate[:-1] + dp * rate[1:]) / (dp + dn)  # tangent at keys 1..n-2
-            before = multiply(_exp(-w * dp / 3), q[1:-1])
-            after = multiply(_exp(w * dn / 3), q[1:-1])
+            before = multiply(exp_vector(-w * dp / 3), q[1:-1])
+            after = multiply(exp_vector(w * dn / 3), q[1:-1])
             ctrl[1:, 1] = after
             ctrl[:-1, 2] = before
             ctrl[0, 1] = _halfway(q[0], before[0])
             ctrl[-1, 2] = _halfway(q[-1], after[-1])
         ctrl = make_continuous(ctrl, axis=1)
         self.control_rotations = ctrl
-        self._steps = _log_vec(multiply(conjugate(ctrl[:, :-1]), ctrl[:, 1:]))  # (m, 3, 3)
+        self._steps = log_vector(multiply(conjugate(ctrl[:, :-1]), ctrl[:, 1:]))  # (m, 3, 3)
 
     def _jets(self, t, order, side):
         seg, t = self._locate(t, side)
@@ -323,8 +323,6 @@ class ConstantAngularSpeed(RotationCurve):
     """
 
     def __init__(self, curve, tol: float = 1e-10):
-        from .arclength import ArcLengthTable
-
         for attr in ("domain", "breakpoints", "speed", "_jets"):
             if not hasattr(curve, attr):
                 raise ValueError(f"curve: expected a rotation curve (with {attr}), got {type(curve).__name__}")

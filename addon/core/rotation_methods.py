@@ -36,6 +36,13 @@ def rotation_curve(method: str, times, quaternions, constant_angular_speed: bool
     times (n,) strictly increasing, quaternions (n, 4) (w, x, y, z), any signs. With
     ``constant_angular_speed`` the curve is re-timed to turn at one rate over the same
     times. ``options`` go to the constructor (``degree`` for "bspline").
+
+    >>> import numpy as np
+    >>> from addon.core.quaternion import from_axis_angle
+    >>> keys = from_axis_angle([0.0, 0.0, 1.0], np.array([0.0, 0.5, 2.0]))
+    >>> curve = rotation_curve("squad", [0.0, 1.0, 3.0], keys, constant_angular_speed=True)
+    >>> np.linalg.norm(curve.angular_velocity(np.linspace(0.0, 3.0, 4)), axis=-1).round(9).tolist()
+    [0.666666667, 0.666666667, 0.666666667, 0.666666667]
     """
     if method not in ROTATION_METHODS:
         raise ValueError(f"method must be one of {tuple(ROTATION_METHODS)}, got {method!r}")
