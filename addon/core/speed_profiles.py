@@ -121,23 +121,55 @@ class ConstantSpeed(SpeedProfile):
         return np.zeros_like(u)
 
 
+def _sine(x):
+    return 0.5 * (1.0 - np.cos(np.pi * x))
+
+
+def _sine_integral(x):
+    return 0.5 * x - np.sin(np.pi * x) / (2.0 * np.pi)
+
+
+def _sine_slope(x):
+    return 0.5 * np.pi * np.sin(np.pi * x)
+
+
+def _quintic(x):
+    return x**3 * (10.0 - 15.0 * x + 6.0 * x * x)
+
+
+def _quintic_integral(x):
+    return x**4 * (2.5 - 3.0 * x + x * x)
+
+
+def _quintic_slope(x):
+    return 30.0 * x * x * (1.0 - x) ** 2
+
+
+def _linear(x):
+    return x
+
+
+def _linear_integral(x):
+    return 0.5 * x * x
+
+
+def _linear_slope(x):
+    return np.ones_like(x)
+
+
+# module-level functions, not lambdas: a profile pickles (multiprocessing) and deep-copies
+_RAMP_FUNCTIONS = {
+    "sine": (_sine, _sine_integral, _sine_slope),  # acceleration continuous, zero at the phase ends
+    "quintic": (_quintic, _quintic_integral, _quintic_slope),  # acceleration and jerk continuous too
+    "linear": (_linear, _linear_integral, _linear_slope),  # constant acceleration: it jumps at the ends
+}
+
+
 def _ramp(kind: str):
     """Velocity ramp g(x) from 0 to 1 on x in [0, 1], its integral G (G(1) = 1/2) and g'."""
-    if kind == "sine":  # acceleration continuous, zero at the phase ends
-        return (
-            lambda x: 0.5 * (1.0 - np.cos(np.pi * x)),
-            lambda x: 0.5 * x - np.sin(np.pi * x) / (2.0 * np.pi),
-            lambda x: 0.5 * np.pi * np.sin(np.pi * x),
-        )
-    if kind == "quintic":  # acceleration and jerk continuous, zero at the phase ends
-        return (
-            lambda x: x**3 * (10.0 - 15.0 * x + 6.0 * x * x),
-            lambda x: x**4 * (2.5 - 3.0 * x + x * x),
-            lambda x: 30.0 * x * x * (1.0 - x) ** 2,
-        )
-    if kind == "linear":  # constant acceleration: velocity continuous, acceleration jumps
-        return (lambda x: x, lambda x: 0.5 * x * x, lambda x: np.ones_like(x))
-    raise ValueError(f"ramp must be one of {RAMPS}, got {kind!r}")
+    if kind not in _RAMP_FUNCTIONS:
+        raise ValueError(f"ramp must be one of {RAMPS}, got {kind!r}")
+    return _RAMP_FUNCTIONS[kind]
 
 
 class EaseInOut(SpeedProfile):

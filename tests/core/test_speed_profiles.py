@@ -232,3 +232,16 @@ def test_ease_along_path_reaches_the_end_exactly():
     t = parameters_at_times(table, prof, np.arange(49.0))
     assert t[0] == path.domain[0] and t[-1] == path.domain[1]
     assert np.allclose(table.s(t), prof.distance(np.arange(49.0)), atol=1e-10 * table.length)
+
+
+@pytest.mark.parametrize("ramp", ["sine", "quintic", "linear"])
+def test_ease_in_out_pickles_and_copies(ramp):
+    # issue 16: a local lambda made EaseInOut unpicklable (multiprocessing)
+    import copy
+    import pickle
+
+    prof = EaseInOut(10.0, 4.0, 1.0, 1.5, ramp=ramp)
+    t = np.linspace(0.0, 4.0, 33)
+    for other in (pickle.loads(pickle.dumps(prof)), copy.deepcopy(prof)):
+        np.testing.assert_array_equal(other.distance(t), prof.distance(t))
+        np.testing.assert_array_equal(other.speed(t), prof.speed(t))
