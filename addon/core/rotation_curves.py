@@ -16,13 +16,15 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-from .quaternion import _log_vec, as_quaternions, conjugate, make_continuous, multiply
+from .arclength import ArcLengthTable
+from .quaternion import as_quaternions, conjugate, exp_vector, log_vector, make_continuous, multiply
 from .quaternion_jets import jconst, jexp_fixed, jmul, jslerp
 from .validation import as_increasing, as_parameters
 
 __all__ = ["ConstantAngularSpeed", "RotationCurve", "Slerp", "SphericalCatmullRom", "Squad"]
 
 FRAMES = ("world", "body")
+_STILL = 1e-60  # angular speeds below this times the mean one count as standing still
 SIDES = ("right", "left")
 
 
@@ -37,7 +39,7 @@ def check_keys(times, quaternions, min_count: int) -> tuple[np.ndarray, np.ndarr
 
 def relative_logs(q: np.ndarray) -> np.ndarray:
     """log(q_i^-1 q_(i+1)) vector parts (n-1, 3): half-angle times axis, body frame."""
-    return _log_vec(multiply(conjugate(q[:-1]), q[1:]))
+    return log_vector(multiply(conjugate(q[:-1]), q[1:]))
 
 
 class RotationCurve(ABC):
@@ -84,21 +86,26 @@ class RotationCurve(ABC):
     def _jets(self, t: np.ndarray, order: int, side: str) -> list[np.ndarray]:
         """[q, dq/dt, ...] up to ``order`` at times t (unnormalized q allowed): what each curve defines."""
 
+    def _shaped_jets(self, t, order: int, side: str) -> list[np.ndarray]:
+        """``_jets`` with every output of shape t.shape + (4,) (the shape rule)."""
+        shape = np.shape(t) + (4,)
+        return [np.reshape(x, shape) for x in self._jets(t, order, side)]
+
     # --------------------------------------------------------- evaluation
     def __call__(self, t, side: str = "right") -> np.ndarray:
         """Unit quaternions t.shape + (4,) at times t (domain-clamped within 1e-12)."""
-        q = self._jets(t, 0, side)[0]
+        q = self._shaped_jets(t, 0, side)[0]
         return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
     def derivatives(self, t, order: int = 2, side: str = "right") -> list[np.ndarray]:
         """[q, dq/dt, d2q/dt2][: order + 1] at times t, each t.shape + (4,), exact."""
         if order not in (0, 1, 2):
             raise ValueError(f"order must be 0, 1 or 2, got {order}")
-        return self._jets(t, order, side)
+        return self._shaped_jets(t, order, side)
 
     def angular_velocity(self, t, frame: str = "world", side: str = "right") -> np.ndarray:
         """Angular velocity t.shape + (3,) in rad per unit time (world: 2 q' q*, body: 2 q* q')."""
-        q, dq = self._jets(t, 1, side)
+        q, dq = self._shaped_jets(t, 1, side)
         return 2.0 * _frame_product(q, dq, frame)
 
     def angular_acceleration(self, t, frame: str = "world", side: str = "right") -> np.ndarray:
@@ -107,18 +114,16 @@ class RotationCurve(ABC):
         World frame: 2 q'' q*; body frame: 2 q* q'' (each the derivative of the angular
         velocity in its own frame).
         """
-        q, _, ddq = self._jets(t, 2, side)
+        q, _, ddq = self._shaped_jets(t, 2, side)
         return 2.0 * _frame_product(q, ddq, frame)
 
     def speed(self, t) -> np.ndarray:
         """Angular speed |omega| (rad per unit time), shape t.shape: the arc-length integrand."""
-        q, dq = self._jets(t, 1, "right")
+        q, dq = self._shaped_jets(t, 1, "right")
         return 2.0 * np.linalg.norm(dq, axis=-1) / np.linalg.norm(q, axis=-1)
 
     def total_angle(self, tol: float = 1e-10) -> float:
         """Total angle turned over the domain (radians): the integral of the angular speed."""
-        from .arclength import ArcLengthTable
-
         return float(ArcLengthTable(self, tol=tol).length)
 
 
@@ -142,6 +147,13 @@ class Slerp(RotationCurve):
 
     Constant angular speed within each segment, the short way between keys; only C0
     at the keys. ``times`` (n,), ``quaternions`` (n, 4) in (w, x, y, z).
+
+    >>> import numpy as np
+    >>> half_turn_z = [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
+    >>> Slerp([0.0, 2.0], half_turn_z)(1.0).round(12).tolist()  # a quarter turn about z
+    [0.707106781187, 0.0, 0.0, 0.707106781187]
+    >>> round(Slerp([0.0, 2.0], half_turn_z).total_angle(), 12)  # radians
+    3.14159265359
     """
 
     def __init__(self, times, quaternions):
@@ -180,9 +192,9 @@ class Squad(RotationCurve):
         b = q[1:].copy()  # incoming inner quaternion of segment i (at key i+1)
         if n > 2:
             inner = (-v[1:] + v[:-1] * (h[1:] / h[:-1])[:, None]) * 0.25
-            a[1:] = multiply(q[1:-1], _exp(inner))
+            a[1:] = multiply(q[1:-1], exp_vector(inner))
             inner_b = -(v[1:] * (h[:-1] / h[1:])[:, None] - v[:-1]) * 0.25
-            b[:-1] = multiply(q[1:-1], _exp(inner_b))
+            b[:-1] = multiply(q[1:-1], exp_vector(inner_b))
         # Each inner quaternion takes the sign of its own key, and the inner slerps keep their
         # sign along the segment: continuous and C1 even where the quadrangle is wide (the
         # short way is taken at both ends, where it matters for the tangents).
@@ -190,7 +202,7 @@ class Squad(RotationCurve):
         b = np.where(np.sum(b * q[1:], axis=-1, keepdims=True) < 0, -b, b)
         self._a, self._b = a, b
         self._omega = v
-        self._mu = _log_vec(multiply(conjugate(a), b))
+        self._mu = log_vector(multiply(conjugate(a), b))
         # value path: q_i exp(u w) = cos(u |w|) q_i + sin(u |w|) q_i (0, w/|w|), per component
         self._fast = [_arc_table(q[:-1], v), _arc_table(a, self._mu)]
 
@@ -240,12 +252,6 @@ def _arc_values(table: tuple, seg: np.ndarray, u: np.ndarray) -> list[np.ndarray
     return [c * start[k][seg] + s * side[k][seg] for k in range(4)]
 
 
-def _exp(v: np.ndarray) -> np.ndarray:
-    from .quaternion import _exp_vec
-
-    return _exp_vec(v)
-
-
 class SphericalCatmullRom(RotationCurve):
     """Catmull-Rom on the sphere through keys (n >= 2) at non-uniform times, C1.
 
@@ -265,25 +271,25 @@ class SphericalCatmullRom(RotationCurve):
         n = q.shape[0]
         h = np.diff(t)
         # world-frame per-time rates of each step: log(q_i+1 q_i^-1) / h_i
-        rate = _log_vec(multiply(q[1:], conjugate(q[:-1]))) / h[:, None]
+        rate = log_vector(multiply(q[1:], conjugate(q[:-1]))) / h[:, None]
         ctrl = np.empty((n - 1, 4, 4))
         ctrl[:, 0], ctrl[:, 3] = q[:-1], q[1:]
         if n == 2:
-            step = _exp(rate[0] * h[0] / 3)
+            step = exp_vector(rate[0] * h[0] / 3)
             ctrl[0, 1] = multiply(step, q[0])
             ctrl[0, 2] = multiply(conjugate(step), q[1])
         else:
             dp, dn = h[:-1, None], h[1:, None]
             w = (dn * rate[:-1] + dp * rate[1:]) / (dp + dn)  # tangent at keys 1..n-2
-            before = multiply(_exp(-w * dp / 3), q[1:-1])
-            after = multiply(_exp(w * dn / 3), q[1:-1])
+            before = multiply(exp_vector(-w * dp / 3), q[1:-1])
+            after = multiply(exp_vector(w * dn / 3), q[1:-1])
             ctrl[1:, 1] = after
             ctrl[:-1, 2] = before
             ctrl[0, 1] = _halfway(q[0], before[0])
             ctrl[-1, 2] = _halfway(q[-1], after[-1])
         ctrl = make_continuous(ctrl, axis=1)
         self.control_rotations = ctrl
-        self._steps = _log_vec(multiply(conjugate(ctrl[:, :-1]), ctrl[:, 1:]))  # (m, 3, 3)
+        self._steps = log_vector(multiply(conjugate(ctrl[:, :-1]), ctrl[:, 1:]))  # (m, 3, 3)
 
     def _jets(self, t, order, side):
         seg, t = self._locate(t, side)
@@ -317,8 +323,6 @@ class ConstantAngularSpeed(RotationCurve):
     """
 
     def __init__(self, curve, tol: float = 1e-10):
-        from .arclength import ArcLengthTable
-
         for attr in ("domain", "breakpoints", "speed", "_jets"):
             if not hasattr(curve, attr):
                 raise ValueError(f"curve: expected a rotation curve (with {attr}), got {type(curve).__name__}")
@@ -373,9 +377,13 @@ class ConstantAngularSpeed(RotationCurve):
             w = 2.0 * multiply(dq, conjugate(q))[..., 1:]
             acc = 2.0 * multiply(ddq, conjugate(q))[..., 1:]
             sigma = np.linalg.norm(w, axis=-1)
-            safe = np.maximum(sigma, 1e-300)
+            # where the curve stands still the slopes of tau(s) are infinite: such intervals are
+            # ``slow`` (the table's inverse serves them), so their slopes are set to 0, not
+            # computed (1 / sigma^3 overflows, and 0 / 0 at a hold made NaN)
+            live = sigma > _STILL * self.angular_speed
+            safe = np.where(live, sigma, 1.0)
             dsigma = np.sum(w * acc, axis=-1) / safe
-            coef.append((sigma, 1.0 / safe, -dsigma / safe**3))
+            coef.append((sigma, np.where(live, 1.0 / safe, 0.0), np.where(live, -dsigma / safe**3, 0.0)))
         h = np.diff(s_nodes)
         slow = (np.minimum(coef[0][0], coef[1][0]) < 1e-6 * self.angular_speed) | (h <= 0)
         return nodes, s_nodes, h, coef[0][1:], coef[1][1:], slow
@@ -424,14 +432,17 @@ class ConstantAngularSpeed(RotationCurve):
             return jets
         q, dq = jets[0], jets[1]
         sigma = 2.0 * np.linalg.norm(dq, axis=-1) / np.linalg.norm(q, axis=-1)
-        sigma = np.maximum(sigma, 1e-300)
-        dtau = c / sigma
+        # at an instant where the original curve stands still (sigma = 0) the re-timed one passes
+        # through in no time: its derivatives there are reported as 0 (not 0 * infinity = NaN)
+        live = sigma > _STILL * c
+        safe = np.where(live, sigma, 1.0)
+        dtau = np.where(live, c / safe, 0.0)
         out = [q, dq * dtau[..., None]]
         if order > 1:
             ddq = jets[2]
             w = multiply(dq, conjugate(q))[..., 1:]
             acc = multiply(ddq, conjugate(q))[..., 1:]
-            dsigma = 4.0 * np.sum(w * acc, axis=-1) / sigma  # d|omega|/dtau, omega = 2 w, alpha = 2 acc
-            ddtau = -c * c * dsigma / sigma**3
+            dsigma = 4.0 * np.sum(w * acc, axis=-1) / safe  # d|omega|/dtau, omega = 2 w, alpha = 2 acc
+            ddtau = np.where(live, -c * c * dsigma / safe**3, 0.0)
             out.append(ddq * (dtau**2)[..., None] + dq * ddtau[..., None])
         return out
