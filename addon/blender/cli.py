@@ -6,7 +6,12 @@ The same entry runs with the bpy module: ``python -m addon.blender <command> ...
 - ``bake``: move objects along a curve (``spline_motion.bake_along_curve``);
 - ``retime``: re-time keyed motion to constant speed (``retime_motion``);
 - ``smooth``: smooth keyed rotation (``smooth_rotation``);
-- ``measure``: print length and speed of an object (``measure_motion``), no file written.
+- ``measure``: print length and speed of an object (``measure_motion``), no file written;
+- ``job-bundle``: an Open Job Description job bundle re-baking shots on a farm (``farm.py``).
+
+Files are opened with Python auto-execution off, whatever the preferences say: a text
+block registered to run on load, or a scripted driver, in a file that a farm opens does
+not run.
 
 Every command takes the input .blend (default: the file Blender has open) and writes
 the result to a new file beside it (``<name>_baked.blend``) unless ``--output`` says
@@ -26,7 +31,7 @@ from types import SimpleNamespace
 
 import bpy
 
-from . import properties
+from . import farm, properties
 from .errors import SplineMotionError
 
 PROG = "spline_motion"
@@ -69,16 +74,18 @@ def check_ranges(opts: SimpleNamespace, props: dict) -> None:
             raise CliError(f"{flag} must be a finite number, got {value}")
         lo, hi = kw.get("min"), kw.get("max")
         if (lo is not None and value < lo) or (hi is not None and value > hi):
+            # angles are typed in degrees on the command line: speak degrees
+            unit, shown = ("", (lambda x: x)) if kw.get("subtype") != "ANGLE" else (" degrees", math.degrees)
             if hi is None:
-                bounds = f"at least {lo:g}"
+                bounds = f"at least {shown(lo):g}"
             else:
-                bounds = f"from {lo:g} to {hi:g}" if lo is not None else f"at most {hi:g}"
-            raise CliError(f"{flag} must be {bounds}, got {value:g}")
+                bounds = f"from {shown(lo):g} to {shown(hi):g}" if lo is not None else f"at most {shown(hi):g}"
+            raise CliError(f"{flag} must be {bounds}{unit}, got {shown(value):g}")
 
 
 # property name -> command-line option, where they differ
 OPTION_NAMES = {"start_offset": "offset", "spline_index": "spline", "key_step": "every",
-                "tolerance_location": "tolerance", "tolerance_rotation": "rotation-tolerance (radians)"}
+                "tolerance_location": "tolerance", "tolerance_rotation": "rotation-tolerance"}
 
 
 # ---------------------------------------------------------------- arguments
@@ -168,6 +175,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--object", required=True, metavar="NAME", help="the object to measure")
     p.add_argument("--samples", type=int, default=1, help="samples per frame (default 1)")
     _frame_args(p)
+
+    farm.add_parser(sub)
     return parser
 
 
@@ -178,8 +187,8 @@ def _open(path: str | None) -> Path | None:
     src = Path(path)
     if not src.is_file():
         raise CliError(f"input file not found: {src}")
-    try:
-        bpy.ops.wm.open_mainfile(filepath=str(src.resolve()))
+    try:  # use_scripts=False: no Python from the file runs, even where the preferences or -y allow it
+        bpy.ops.wm.open_mainfile(filepath=str(src.resolve()), use_scripts=False)
     except RuntimeError as err:
         raise CliError(f"cannot open {src}: {str(err).strip().splitlines()[-1]}") from None
     return src.resolve()
@@ -296,6 +305,9 @@ def _cmd_bake(args) -> str:
         path = _objects([args.curve])[0]
         if path.type not in {"CURVE", "CURVES"}:
             raise CliError(f"--curve {path.name!r} is a {path.type.lower()} object, not a Curve or Curves object")
+        if path.name in args.objects:
+            raise CliError(f"--objects names {path.name!r}, which is the path (--curve): list only the objects to "
+                           "move along it")
         return run_bake(bpy.context, scene, _objects(args.objects), path, opts)
 
     return _write_command(args, properties.bake_props(), fill, run)
@@ -336,18 +348,19 @@ def _cmd_measure(args) -> str:
             f"{m.speeds.mean():.9g} max {m.speeds.max():.9g} (max/min {ratio:.9g})")
 
 
-COMMANDS = {"bake": _cmd_bake, "retime": _cmd_retime, "smooth": _cmd_smooth, "measure": _cmd_measure}
+COMMANDS = {"bake": _cmd_bake, "retime": _cmd_retime, "smooth": _cmd_smooth, "measure": _cmd_measure,
+            "job-bundle": lambda args: farm.job_bundle(args, build_parser())}
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run one command; returns the exit code (0 success, 1 failure, 2 bad arguments)."""
-    argv = list(sys.argv[1:] if argv is None else argv)
+    argv, task_options = farm.split_task_options(list(sys.argv[1:] if argv is None else argv))
     try:
         args = build_parser().parse_args(argv)
+        args.task_options = task_options
+        print(COMMANDS[args.command](args))
     except SystemExit as done:  # --help, or a bad command line (already printed)
         return int(done.code or 0)
-    try:
-        print(COMMANDS[args.command](args))
     except (CliError, SplineMotionError, ValueError) as err:
         return _fail(str(err).strip().replace("\n", " "))
     return 0

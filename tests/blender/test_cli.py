@@ -93,6 +93,15 @@ def test_bake_options(blend, tmp_path):
     (["bake", "{blend}", "--objects", "Mover"], 2, "--curve"),
     (["bake", "{blend}", "--objects", "Mover", "--curve", "Road", "--frames", "9", "3"], 1, "frame"),
     (["explode"], 2, "invalid choice"),
+    # degree options are checked in degrees, the unit typed (issue 12, item 8)
+    (["bake", "{blend}", "--objects", "Mover", "--curve", "Road", "--bank-max", "100"], 1,
+     "--bank-max must be from 0 to 90 degrees, got 100"),
+    (["smooth", "{blend}", "--objects", "Mover", "--rotation-tolerance", "-1"], 1,
+     "--rotation-tolerance must be at least 5.72958e-08 degrees, got -1"),
+    # the curve named among the objects: the CLI says which name is the path (item 9)
+    (["bake", "{blend}", "--objects", "Road", "--curve", "Road"], 1, "--objects names 'Road', which is the path"),
+    (["bake", "{blend}", "--objects", "Mover", "Road", "--curve", "Road"], 1,
+     "--objects names 'Road', which is the path (--curve)"),
 ])
 def test_failures_exit_non_zero_with_one_line(blend, capsys, argv, code, message):
     before = digest(blend)
