@@ -33,7 +33,7 @@ pyver_of = $(if $(filter 4.% 5.0,$(1)),3.11,3.13)
 python_of = $(if $(filter 3.11,$(call pyver_of,$(1))),$(PY311),$(PY313))
 
 # Blender's own extension builder, inside the newest bpy.
-EXT_TOOL = $(BIN)/lib/python3.13/site-packages/bpy/$(NEWEST)/scripts/addons_core/bl_pkg/cli/blender_ext.py
+EXT_TOOL = $(VENV)/lib/python3.13/site-packages/bpy/$(NEWEST)/scripts/addons_core/bl_pkg/cli/blender_ext.py
 
 .PHONY: venv test lint demo build bench clean test-all $(addprefix test-,$(LINES)) $(addprefix venv-,$(LINES))
 
