@@ -72,10 +72,10 @@ def check_text(what: str, text: str) -> str:
     if "{{" in text:
         raise SplineMotionError(f"{what} {text!r} holds '{{{{', which a job template would read as the start of "
                                 "a format-string expression: rename it")
-    bad = [c for c in text if unicodedata.category(c) in {"Cc", "Cs", "Cn"} or c in "\ufeff\ufffe\uffff"]
+    bad = [c for c in text if unicodedata.category(c) in {"Cc", "Cs"} or c in "\ufffe\uffff"]
     if bad:
-        raise SplineMotionError(f"{what} {text!r} holds a control or unassigned character ({bad[0]!r}), which a "
-                                "job template cannot carry: rename it")
+        raise SplineMotionError(f"{what} {text!r} holds a control character ({bad[0]!r}), which a job template "
+                                "cannot carry: rename it")
     return text
 
 

@@ -373,7 +373,7 @@ class ConstantAngularSpeed(RotationCurve):
             w = 2.0 * multiply(dq, conjugate(q))[..., 1:]
             acc = 2.0 * multiply(ddq, conjugate(q))[..., 1:]
             sigma = np.linalg.norm(w, axis=-1)
-            safe = np.maximum(sigma, 1e-300)
+            safe = np.maximum(sigma, 1e-100)  # safe**3 must not underflow to 0 (a stationary end: 0/0)
             dsigma = np.sum(w * acc, axis=-1) / safe
             coef.append((sigma, 1.0 / safe, -dsigma / safe**3))
         h = np.diff(s_nodes)

@@ -145,6 +145,7 @@ def test_smooth_task_and_default_command(shots, tmp_path):
 
 @pytest.mark.parametrize("case, code, message", [
     ("braces", 1, "format-string"),
+    ("newline", 1, "control character"),
     ("missing", 1, "shot not found"),
     ("output option", 1, "set by the bundle"),
     ("help option", 1, "would print help"),
@@ -158,6 +159,8 @@ def test_refusals_write_nothing(shots, tmp_path, capsys, case, code, message):
     extra, options, named = [], ("--objects", "Mover", "--curve", "Road"), list(shots)
     if case == "braces":
         named.append(make_shot(tmp_path / "shots" / "x{{Param.Executable}}.blend", 5.0))
+    elif case == "newline":
+        named.append(make_shot(tmp_path / "shots" / "two\nlines.blend", 5.0))
     elif case == "missing":
         named.append(tmp_path / "shots" / "nope.blend")
     elif case == "output option":
