@@ -32,6 +32,11 @@ venv_of = $(if $(filter $(NEWEST),$(1)),$(VENV),.venv-$(1))
 pyver_of = $(if $(filter 4.% 5.0,$(1)),3.11,3.13)
 python_of = $(if $(filter 3.11,$(call pyver_of,$(1))),$(PY311),$(PY313))
 
+# The suite, from the repository root. --rootdir=tests: the root holds the extension's
+# __init__.py, which pytest would import as a package and fail on in a folder whose name
+# is not a Python identifier (a clone in /tmp/ci-farm).
+PYTEST = -m pytest --rootdir=tests tests
+
 # Blender's own extension builder, inside the newest bpy.
 EXT_TOOL = $(VENV)/lib/python3.13/site-packages/bpy/$(NEWEST)/scripts/addons_core/bl_pkg/cli/blender_ext.py
 
@@ -50,7 +55,7 @@ $(call venv_of,$(1))/.installed: requirements-$(1).txt
 venv-$(1): $(call venv_of,$(1))/.installed
 
 test-$(1): $(call venv_of,$(1))/.installed
-	$(call venv_of,$(1))/bin/python -m pytest tests
+	$(call venv_of,$(1))/bin/python $(PYTEST)
 endef
 $(foreach line,$(LINES),$(eval $(call LINE_RULES,$(line))))
 
