@@ -16,6 +16,7 @@ import numpy as np
 
 from ..core.path_motion import PathMotion, timing_profile
 from . import anim, properties, recipes
+from .bones import in_pose_mode
 from .errors import SplineMotionError
 from .frame_ranges import frame_range, key_frames, scene_fps
 from .ops_common import SplineMotionOperator, check_editable, check_hierarchy, progress, selected_others
@@ -394,6 +395,9 @@ class SPLINE_MOTION_OT_bake_along_curve(SplineMotionOperator, bpy.types.Operator
     @classmethod
     def poll(cls, context):
         ob = context.active_object
+        if in_pose_mode(context):
+            cls.poll_message_set("Bake Along Curve does not support pose bones yet; leave Pose Mode")
+            return False
         if ob is None or ob.type not in {"CURVE", "CURVES"}:
             cls.poll_message_set("The active object must be the path (a Curve or Curves object), selected last")
             return False

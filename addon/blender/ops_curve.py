@@ -12,6 +12,7 @@ import bpy
 import numpy as np
 
 from . import properties
+from .bones import refuse_bones
 from .errors import SplineMotionError
 from .ops_common import SplineMotionOperator, selected_others
 from .world_maps import location_to_world, parent_matrices
@@ -105,6 +106,7 @@ class SPLINE_MOTION_OT_keys_to_curve(SplineMotionOperator, bpy.types.Operator):
         return cls.poll_selection(context, "Select objects with location keys")
 
     def run(self, context) -> str:
+        refuse_bones(context, "Keys to Curve")
         text, _made = run_keys_to_curve(context, context.scene, selected_others(context), self)
         return text
 

@@ -9,6 +9,7 @@ import bpy
 import numpy as np
 
 from . import properties
+from .bones import refuse_bones
 from .errors import SplineMotionError
 from .frame_ranges import MAX_FRAMES, frame_range, scene_fps
 from .ops_common import SplineMotionOperator, active_object, progress
@@ -137,6 +138,7 @@ class SPLINE_MOTION_OT_measure_motion(SplineMotionOperator, bpy.types.Operator):
         return True
 
     def run(self, context) -> str:
+        refuse_bones(context, "Measure Motion")
         scene = context.scene
         ob = active_object(context)
         f0, f1 = frame_range(scene, self)

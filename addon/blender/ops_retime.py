@@ -20,6 +20,7 @@ import bpy
 import numpy as np
 
 from . import properties
+from .bones import label, refuse_bones
 from .errors import SplineMotionError
 from .ops_common import (
     SplineMotionOperator,
@@ -87,7 +88,7 @@ def sparse_warning(opts, ob, fit, what: str, error: float, unit: str) -> list[st
     through ``opts.warn`` (the operator), else a "WARNING: ..." note for the report (CLI)."""
     if fit.within_tolerance:
         return []
-    text = (f"{ob.name}: the {what} turns or moves too fast between frames for the tolerance; it has a key on "
+    text = (f"{label(ob)}: the {what} turns or moves too fast between frames for the tolerance; it has a key on "
             f"every frame there, and the largest error between frames is {error:.3g} {unit}")
     warn = getattr(opts, "warn", None)
     if callable(warn):
@@ -245,6 +246,7 @@ class SPLINE_MOTION_OT_retime_motion(SplineMotionOperator, bpy.types.Operator):
         return cls.poll_selection(context, "Select objects with location keys")
 
     def run(self, context) -> str:
+        refuse_bones(context, "Retime Motion")
         return run_retime(context, context.scene, selected_others(context), self)
 
 

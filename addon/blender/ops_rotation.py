@@ -19,6 +19,7 @@ import bpy
 import numpy as np
 
 from . import properties
+from .bones import channel_group, in_pose_mode, is_bone, label, selected_bones
 from .errors import SplineMotionError
 from .ops_common import (
     SplineMotionOperator,
@@ -30,7 +31,7 @@ from .ops_common import (
 )
 from .ops_retime import sparse_warning, whole_key_frames
 from .read_keys import COMPONENTS
-from .write import ChannelKeys, validate, write_channels
+from .write import TRANSFORM_GROUP, ChannelKeys, validate, write_channels
 
 FD_STEP = 1e-3  # frames: central differences of Euler / axis-angle slopes for sparse keys
 
@@ -67,53 +68,63 @@ def _samples_per_segment(euler: np.ndarray) -> int:
     return int(min(16 + np.ceil(8.0 * widest / np.pi), 4096))
 
 
-def _with_turns(ob, method: str, curve, frames: np.ndarray, evaluators, euler: np.ndarray):
-    """``curve`` with the whole extra turns that the Euler keys play between keys
-    (``core.turns``); ``curve`` itself when the keys turn less than that."""
+def _with_turns(owner, method: str, curve, frames: np.ndarray, evaluators, euler: np.ndarray):
+    """``curve`` with the whole extra turns that the Euler keys of ``owner`` (an object
+    or a pose bone) play between keys (``core.turns``); ``curve`` itself when the keys
+    turn less than that."""
     from ..core.euler import from_euler
     from ..core.rotation_methods import rotation_curve as core_rotation_curve
     from ..core.turns import WithTurns, extra_turns
 
     t = _segment_samples(frames, _samples_per_segment(euler))
-    playback = from_euler(np.stack([e(t) for e in evaluators], axis=-1), ob.rotation_mode)
+    playback = from_euler(np.stack([e(t) for e in evaluators], axis=-1), owner.rotation_mode)
     k, axes = extra_turns(curve(t.ravel()).reshape(t.shape + (4,)), playback)
     if not k.any():
         return curve
     if method == "BSPLINE":
         raise SplineMotionError(
-            f"the Euler keys of {ob.name} turn more than half a turn between keys, which B-Spline cannot keep "
+            f"the Euler keys of {label(owner)} turn more than half a turn between keys, which B-Spline cannot keep "
             "(it passes near the keys, not through them): pick a method that passes through the keys, or turn "
             "on Shortest Turns")
     return WithTurns(curve, frames, k, axes, lambda times, q: core_rotation_curve(method.lower(), times, q))
 
 
-def _plan(ob, opts) -> tuple[list[ChannelKeys], tuple[float, float], str]:
+def _plan(ob, opts, owner=None) -> tuple[list[ChannelKeys], tuple[float, float], str]:
+    """The rotation keys to write for ``owner`` (default ``ob`` itself; or a pose bone
+    of the armature ``ob``, whose channels are F-curves of ``ob``), its keyed range and
+    the report."""
     from ..core.keyfit import euler_angle_error, quaternion_angle_error
     from ..core.rotation_curves import ConstantAngularSpeed
     from ..core.turns import WithTurns
     from .read_keys import channel_evaluators, keyed_components, needed_components, rotation_keys, rotation_path
 
+    owner = ob if owner is None else owner
+    name = label(owner)
     check_editable(ob, opts.new_action)
-    path, size = rotation_path(ob)
-    evaluators = channel_evaluators(ob, path, size)
-    frames, quats = rotation_keys(ob)
+    path, size = rotation_path(owner)
+    fpath = owner.path_from_id(path)  # the F-curve data path (pose.bones["name"].rotation_* for a bone)
+    if is_bone(owner) and not keyed_components(ob, fpath, size):
+        raise SplineMotionError(f"{name} has no keys on {path} (its rotation mode is {owner.rotation_mode}); "
+                                "key it first")
+    evaluators = channel_evaluators(ob, fpath, size)
+    frames, quats = rotation_keys(ob, owner)
     frames = np.asarray(frames, dtype=float)
     quats = np.asarray(quats, dtype=float)
     if len(frames) < 2:
-        raise SplineMotionError(f"{ob.name} has {len(frames)} rotation key(s); smoothing needs at least two")
+        raise SplineMotionError(f"{name} has {len(frames)} rotation key(s); smoothing needs at least two")
     f0, f1 = float(frames[0]), float(frames[-1])
     check_frame_span(f0, f1, "the keyed range")
     keyed = np.stack([e(frames) for e in evaluators], axis=1)  # channel values at the keys
     keep_turns = path == "rotation_euler" and not getattr(opts, "shortest_turns", False)
     curve = rotation_curve(opts.method, frames, quats)
     if keep_turns:
-        curve = _with_turns(ob, opts.method, curve, frames, evaluators, keyed)
+        curve = _with_turns(owner, opts.method, curve, frames, evaluators, keyed)
     if opts.constant_angular_speed:
         try:
             curve = ConstantAngularSpeed(curve)
         except ValueError as err:
-            raise SplineMotionError(f"{ob.name}: {err}") from None
-    reference = keyed[0] if keep_turns else _first_key_value(ob, f0)
+            raise SplineMotionError(f"{name}: {err}") from None
+    reference = keyed[0] if keep_turns else _first_key_value(ob, f0, owner)
     # dense samples for continuity (less than pi / 8 between them), on the curve's own pieces
     dense = _segment_samples(np.asarray(curve.breakpoints, dtype=float),
                              _samples_per_segment(keyed) if keep_turns else 16).ravel()
@@ -122,14 +133,14 @@ def _plan(ob, opts) -> tuple[list[ChannelKeys], tuple[float, float], str]:
     def values(t):
         t = np.asarray(t, dtype=float)
         grid = np.unique(np.concatenate([[f0], t, dense]))
-        out = rotation_channel_values(ob, curve(grid), reference)[1][np.searchsorted(grid, t)]
+        out = rotation_channel_values(owner, curve(grid), reference)[1][np.searchsorted(grid, t)]
         if hit_keys:  # the keyed Euler values themselves at their frames (checked, then exact)
             at = np.isin(t, frames)
             want = keyed[np.searchsorted(frames, t[at])]
             off = np.abs(out[at] - want).max() if at.any() else 0.0
             if off > KEY_MATCH:
                 raise SplineMotionError(
-                    f"the smoothed rotation of {ob.name} cannot keep its keyed Euler values ({np.degrees(off):.3g} "
+                    f"the smoothed rotation of {name} cannot keep its keyed Euler values ({np.degrees(off):.3g} "
                     "degrees off at a key: keys at gimbal lock, or keys that turn about several axes at once); "
                     "turn on Shortest Turns")
             out[at] = want
@@ -137,7 +148,7 @@ def _plan(ob, opts) -> tuple[list[ChannelKeys], tuple[float, float], str]:
 
     if opts.key_mode == "SPARSE":
         if path == "rotation_axis_angle":
-            raise SplineMotionError(f"sparse rotation keys need {ob.name} in Quaternion or Euler rotation mode "
+            raise SplineMotionError(f"sparse rotation keys need {name} in Quaternion or Euler rotation mode "
                                     "(not Axis Angle); change its mode or key every N frames")
 
         def slopes(t):
@@ -146,12 +157,12 @@ def _plan(ob, opts) -> tuple[list[ChannelKeys], tuple[float, float], str]:
             v = values(np.concatenate([lo, hi]))
             return (v[t.size:] - v[: t.size]) / (hi - lo)[:, None]
 
-        err = quaternion_angle_error if path == "rotation_quaternion" else euler_angle_error(ob.rotation_mode)
+        err = quaternion_angle_error if path == "rotation_quaternion" else euler_angle_error(owner.rotation_mode)
         # keys may sit at the original key frames too
         cand = np.unique(np.concatenate([np.arange(np.ceil(f0), np.floor(f1) + 1), frames]))
         fit, more = fit_sparse(f0, f1, values, slopes, opts.tolerance_rotation, err, candidates=cand,
                                what="rotation")
-        warned = sparse_warning(opts, ob, fit, "rotation", np.degrees(fit.max_error), "degrees")
+        warned = sparse_warning(opts, owner, fit, "rotation", np.degrees(fit.max_error), "degrees")
         times, vals, slope = fit.times, fit.values, fit.slopes
         note = "; ".join([f"{len(fit)} sparse keys (max error {np.degrees(fit.max_error):.3g} deg)", *more, *warned])
     else:
@@ -160,9 +171,10 @@ def _plan(ob, opts) -> tuple[list[ChannelKeys], tuple[float, float], str]:
             times = np.unique(np.concatenate([times, frames]))
         vals, slope = values(times), None
         note = f"{len(times)} keys"
-    static = np.array(getattr(ob, path), dtype=float)
-    write = needed_components(keyed_components(ob, path, size), vals, static)
-    keys = [ChannelKeys(path, i, times, vals[:, i], None if slope is None else slope[:, i]) for i in write]
+    static = np.array(getattr(owner, path), dtype=float)
+    write = needed_components(keyed_components(ob, fpath, size), vals, static)
+    group = channel_group(owner, TRANSFORM_GROUP)
+    keys = [ChannelKeys(fpath, i, times, vals[:, i], None if slope is None else slope[:, i], group) for i in write]
     names = COMPONENTS[path]
     if len(write) < size:
         note += f"; wrote {', '.join(str(names[i]) for i in write)} (the others do not change)"
@@ -172,33 +184,39 @@ def _plan(ob, opts) -> tuple[list[ChannelKeys], tuple[float, float], str]:
     return keys, (f0, f1), note
 
 
-def _first_key_value(ob, frame: float):
-    """The object's stored rotation channel values at ``frame`` (continuity starts there)."""
+def _first_key_value(ob, frame: float, owner=None):
+    """The stored rotation channel values of ``owner`` (default ``ob``; or a pose bone of
+    ``ob``) at ``frame`` (continuity starts there)."""
     from . import anim
     from .read_keys import rotation_path
 
-    path, size = rotation_path(ob)
+    owner = ob if owner is None else owner
+    path, size = rotation_path(owner)
     chans = anim.channels(ob)
-    out = np.array(getattr(ob, path), dtype=float)
+    out = np.array(getattr(owner, path), dtype=float)
     if chans is not None:
         for i in range(size):
-            fc = chans.find(path, i)
+            fc = chans.find(owner.path_from_id(path), i)
             if fc is not None:
                 out[i] = fc.evaluate(frame)
     return out
 
 
 def run_smooth(context, scene, objects, opts) -> str:
-    """Smooth the rotation of ``objects``; returns the report."""
+    """Smooth the rotation of ``objects`` (objects, or pose bones whose channels are
+    F-curves of their armature object); returns the report. Everything is planned and
+    validated before anything is written."""
     if not objects:
-        raise SplineMotionError("select the objects whose rotation keys should be smoothed")
-    plans = [(ob, *_plan(ob, opts)) for ob in objects]
-    for ob, keys, rng, _note in plans:
-        validate(ob, keys, rng)
+        raise SplineMotionError("select the objects (or, in Pose Mode, the bones) whose rotation keys should be "
+                                "smoothed")
+    plans = [(owner, *_plan(owner.id_data, opts, owner)) for owner in objects]
+    for owner, keys, rng, _note in plans:
+        validate(owner.id_data, keys, rng)
     parts = []
-    for ob, keys, rng, note in plans:
-        write_channels(ob, keys, frame_range=rng, new_action=opts.new_action)
-        parts.append(f"{ob.name} ({keys[0].data_path}, frames {rng[0]:g}..{rng[1]:g}, {note})")
+    for owner, keys, rng, note in plans:
+        write_channels(owner.id_data, keys, frame_range=rng, new_action=opts.new_action)
+        channel = keys[0].data_path.rsplit(".", 1)[-1]
+        parts.append(f"{label(owner)} ({channel}, frames {rng[0]:g}..{rng[1]:g}, {note})")
     how = dict((m[0], m[1]) for m in properties.ROTATION_METHODS)[opts.method]
     speed = ", constant angular speed" if opts.constant_angular_speed else ""
     turns = ", shortest turns" if getattr(opts, "shortest_turns", False) else ""
@@ -206,8 +224,8 @@ def run_smooth(context, scene, objects, opts) -> str:
 
 
 class SPLINE_MOTION_OT_smooth_rotation(SplineMotionOperator, bpy.types.Operator):
-    """Rotate the selected objects along a spherical spline through their keyed orientations (no flips, no gimbal
-    jumps), written in each object's own rotation mode"""
+    """Rotate the selected objects (in Pose Mode: the selected bones) along a spherical spline through their keyed
+    orientations (no flips, no gimbal jumps), written in each one's own rotation mode"""
 
     bl_idname = "spline_motion.smooth_rotation"
     bl_label = "Smooth Rotation"
@@ -218,6 +236,11 @@ class SPLINE_MOTION_OT_smooth_rotation(SplineMotionOperator, bpy.types.Operator)
         return cls.poll_selection(context, "Select objects with rotation keys")
 
     def run(self, context) -> str:
+        if in_pose_mode(context):
+            bones = selected_bones(context)
+            if not bones:
+                raise SplineMotionError("no bones selected: select the bones whose rotation keys should be smoothed")
+            return run_smooth(context, context.scene, bones, self)
         return run_smooth(context, context.scene, selected_others(context), self)
 
 

@@ -436,23 +436,26 @@ def axis_angle_to_quaternion(axis_angle: np.ndarray) -> np.ndarray:
     return q
 
 
-def rotation_keys(ob) -> tuple[np.ndarray, np.ndarray]:
+def rotation_keys(ob, owner=None) -> tuple[np.ndarray, np.ndarray]:
     """Frames (k,) and keyed orientations as unit quaternions (k, 4) (w, x, y, z).
 
-    Reads the channel of the object's ``rotation_mode`` (quaternion, any of the six
-    Euler orders, axis-angle) and converts as Blender does; quaternion keys are
-    normalized (Blender normalizes them when it builds the matrix), signs are kept.
+    Reads the channel of the ``rotation_mode`` of ``owner`` (default the object itself;
+    a pose bone of ``ob``, whose F-curves are ``pose.bones["name"].rotation_*`` in the
+    armature's action): quaternion, any of the six Euler orders, axis-angle, converted
+    as Blender does; quaternion keys are normalized (Blender normalizes them when it
+    builds the matrix), signs are kept.
     """
-    mode = ob.rotation_mode
+    owner = ob if owner is None else owner
+    mode = owner.rotation_mode
     if mode == "QUATERNION":
-        frames, q = keyed_values(ob, "rotation_quaternion", 4)
+        frames, q = keyed_values(ob, owner.path_from_id("rotation_quaternion"), 4)
         norm = np.linalg.norm(q, axis=1, keepdims=True)
         if (norm == 0).any():
             f = frames[int(np.argmax(norm[:, 0] == 0))]
-            raise SplineMotionError(f"'{ob.name}' has a zero quaternion key at frame {f:g}; it is not a rotation")
+            raise SplineMotionError(f"'{owner.name}' has a zero quaternion key at frame {f:g}; it is not a rotation")
         return frames, q / norm
     if mode == "AXIS_ANGLE":
-        frames, aa = keyed_values(ob, "rotation_axis_angle", 4)
+        frames, aa = keyed_values(ob, owner.path_from_id("rotation_axis_angle"), 4)
         return frames, axis_angle_to_quaternion(aa)
-    frames, e = keyed_values(ob, "rotation_euler", 3)
+    frames, e = keyed_values(ob, owner.path_from_id("rotation_euler"), 3)
     return frames, from_euler(e, mode)

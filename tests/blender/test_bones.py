@@ -1,0 +1,280 @@
+"""Operators on pose bones, read back through Blender (frame_set, the evaluated
+``matrix_world @ pose_bone.matrix`` and ``pose_bone.matrix_basis``), with mathutils'
+slerp as the peer for rotations.
+
+The rig, as an animator builds it: an armature object that is translated, rotated and
+scaled (Add > Armature), a three-bone chain made in Edit Mode (Root, Mid connected to
+it, Tip), the root with rotation keys; the armature object has keys of its own.
+"""
+
+from __future__ import annotations
+
+import math
+
+import bpy
+import numpy as np
+import pytest
+from mathutils import Euler, Matrix, Quaternion
+
+import addon
+from addon.blender import anim
+from tests.blender.scene_state import _fcurve_bytes, scene_fingerprint
+
+KEY_FRAMES = (1, 21, 41, 61, 81)
+
+
+@pytest.fixture
+def scene(scene):
+    addon.register()
+    scene.frame_start, scene.frame_end = 1, 100
+    return scene
+
+
+def axis_quat(axis, deg):
+    return Quaternion(axis, math.radians(deg))
+
+
+def qangle(a, b) -> float:
+    """Angle between the rotations of two quaternions (q and -q are the same rotation)."""
+    d = abs(Quaternion(a).normalized().dot(Quaternion(b).normalized()))
+    return 2 * math.acos(min(1.0, d))
+
+
+def make_rig(scene):
+    """The armature 'Rig' (translated, rotated, scaled) with Root -> Mid (connected) -> Tip."""
+    bpy.ops.object.armature_add(location=(1.0, -2.0, 0.5))
+    arm = bpy.context.active_object
+    arm.name = "Rig"
+    arm.rotation_euler = (0.3, -0.2, 0.7)
+    arm.scale = (1.5, 0.8, 1.2)
+    bpy.ops.object.mode_set(mode="EDIT")
+    eb = arm.data.edit_bones
+    root = eb[0]
+    root.name = "Root"
+    mid = eb.new("Mid")
+    mid.head, mid.tail = root.tail, (0.3, 0.0, 2.0)
+    mid.parent, mid.use_connect = root, True
+    tip = eb.new("Tip")
+    tip.head, tip.tail = (0.4, 0.1, 2.2), (0.4, 0.6, 2.9)
+    tip.parent = mid
+    bpy.ops.object.mode_set(mode="POSE")
+    pose = arm.pose.bones
+    for f, q in ((1, Quaternion()), (41, axis_quat((1, 0.2, 0), 40)), (81, axis_quat((0.2, 1, 0.3), -30))):
+        pose["Root"].rotation_quaternion = q
+        pose["Root"].keyframe_insert("rotation_quaternion", frame=f)
+    pose["Root"].keyframe_insert("scale", frame=1)
+    for f, loc in ((1, (0, 0, 0)), (81, (0.2, 0.1, -0.3))):  # the armature object moves too
+        arm.location = (1.0 + loc[0], -2.0 + loc[1], 0.5 + loc[2])
+        arm.keyframe_insert("location", frame=f)
+    return arm
+
+
+def sign_flip_keys():
+    """Keys 50..60 degrees apart about slowly turning axes, one stored as -q."""
+    qs = [Quaternion()]
+    for deg, axis in ((50, (0, 0.2, 1)), (60, (0.1, 0.3, 1)), (55, (0.2, 0.3, 1)), (60, (0.3, 0.2, 1))):
+        qs.append(qs[-1] @ axis_quat(axis, deg))
+    qs[2] = -qs[2]  # a key stored as -q: Blender interpolates per component and turns the long way
+    return qs
+
+
+def key_mid(arm, keys):
+    pb = arm.pose.bones["Mid"]
+    for f, q in zip(KEY_FRAMES, keys):
+        pb.rotation_quaternion = q
+        pb.keyframe_insert("rotation_quaternion", frame=f)
+
+
+# the middle axes of XZY and ZYX stay far from 90 degrees (gimbal lock)
+EULERS = [(0, 0, 0), (0.8, 0.1, 0.3), (1.5, -0.4, 0.5), (2.2, 0.3, 0.2), (2.9, 0.5, -0.3)]
+
+
+def key_tip(arm, mode="XZY"):
+    pb = arm.pose.bones["Tip"]
+    pb.rotation_mode = mode
+    for f, e in zip(KEY_FRAMES, EULERS):
+        pb.rotation_euler = e
+        pb.keyframe_insert("rotation_euler", frame=f)
+    pb.location = (0.1, 0.0, 0.0)
+    pb.keyframe_insert("location", frame=1)
+
+
+def select_bones(arm, names):
+    """Select exactly ``names``: PoseBone.select from 5.0, Bone.select in 4.x."""
+    for pb in arm.pose.bones:
+        if "select" in pb.bl_rna.properties:
+            pb.select = pb.name in names
+        else:
+            pb.bone.select = pb.name in names
+    bpy.context.view_layer.update()
+
+
+def fcurves(arm) -> dict:
+    return {(fc.data_path, fc.array_index): _fcurve_bytes(fc) for fc in anim.channels(arm)}
+
+
+def readback(scene, arm, name, frames):
+    """Per frame: the bone's channel rotation (matrix_basis) and its world matrix."""
+    basis, world = [], []
+    for f in frames:
+        scene.frame_set(int(f))
+        pb = arm.pose.bones[name]
+        basis.append(pb.matrix_basis.to_quaternion())
+        world.append(Matrix(arm.matrix_world @ pb.matrix))
+    return basis, world
+
+
+def slerp_through(keys, frames):
+    """mathutils slerp through the keys (short way) at whole ``frames``."""
+    out = []
+    for f in frames:
+        i = min(np.searchsorted(KEY_FRAMES, f, side="right") - 1, len(KEY_FRAMES) - 2)
+        a, b = Quaternion(keys[i]), Quaternion(keys[i + 1])
+        if a.dot(b) < 0:
+            b = -b
+        out.append(a.slerp(b, (f - KEY_FRAMES[i]) / (KEY_FRAMES[i + 1] - KEY_FRAMES[i])))
+    return out
+
+
+def per_frame(qs):
+    return np.array([qangle(a, b) for a, b in zip(qs[:-1], qs[1:])])
+
+
+def check_smooth(basis, keys, frames, method="CATMULL_ROM"):
+    """Keys hit at their frames; SLERP turns as mathutils' slerp every frame; an
+    interpolating spline turns at most 10 % faster than the slerp's fastest segment
+    (through a corner it runs an arc, longer than the chord) and within 10 % in total."""
+    for f, q in zip(KEY_FRAMES, keys):
+        assert qangle(basis[f - frames[0]], q) < 1e-5
+    ours, slerp = per_frame(basis), per_frame(slerp_through(keys, frames))
+    if method == "SLERP":
+        assert np.abs(ours - slerp).max() < 5e-5  # angles between float32 quaternions
+    assert ours.max() <= 1.1 * slerp.max()
+    assert abs(ours.sum() - slerp.sum()) < 0.1 * slerp.sum()
+
+
+@pytest.mark.parametrize("method", ["CATMULL_ROM", "SLERP", "SQUAD"])
+def test_quaternion_bone_with_a_sign_flip(scene, method):
+    arm = make_rig(scene)
+    keys = sign_flip_keys()
+    key_mid(arm, keys)
+    key_tip(arm)
+    frames = np.arange(KEY_FRAMES[0], KEY_FRAMES[-1] + 1)
+    before_basis, before_world = readback(scene, arm, "Mid", frames)
+    assert per_frame(before_basis).sum() > 1.5 * per_frame(slerp_through(keys, frames)).sum()  # the flip plays
+    other = {k: v for k, v in fcurves(arm).items() if "Mid" not in k[0]}
+    tip_world = readback(scene, arm, "Tip", KEY_FRAMES)[1]
+    select_bones(arm, {"Mid"})
+    assert [pb.name for pb in bpy.context.selected_pose_bones] == ["Mid"]
+    assert bpy.ops.spline_motion.smooth_rotation(method=method) == {"FINISHED"}
+    basis, world = readback(scene, arm, "Mid", frames)
+    check_smooth(basis, keys, frames, method)
+    # the world matrix at the keys is what it was (the parent chain and the armature untouched)
+    for f in KEY_FRAMES:
+        i = f - frames[0]
+        assert np.abs(np.array(world[i]) - np.array(before_world[i])).max() < 1e-5
+    # the child's world pose at the keys follows (it depends on Mid's keyed orientation only)
+    for a, b in zip(readback(scene, arm, "Tip", KEY_FRAMES)[1], tip_world):
+        assert np.abs(np.array(a) - np.array(b)).max() < 1e-5
+    now = fcurves(arm)
+    assert {k: v for k, v in now.items() if "Mid" not in k[0]} == other  # every other F-curve bit for bit
+    assert len([fc for fc in anim.channels(arm) if fc.data_path == 'pose.bones["Mid"].rotation_quaternion']) == 4
+
+
+def test_one_keyed_component_gets_new_channels_in_the_bone_group(scene):
+    arm = make_rig(scene)
+    pb = arm.pose.bones["Mid"]
+    for f, x in ((1, 0.0), (41, 1.0), (81, 3.0)):  # keys on X only: W stays 1, Blender normalizes
+        pb.rotation_quaternion = (1.0, x, 0.0, 0.0)
+        pb.keyframe_insert("rotation_quaternion", index=1, frame=f)
+    select_bones(arm, {"Mid"})
+    assert bpy.ops.spline_motion.smooth_rotation(method="SLERP") == {"FINISHED"}
+    path = 'pose.bones["Mid"].rotation_quaternion'
+    chans = anim.channels(arm)
+    made = chans.find(path, 0)
+    assert made is not None and made.group is not None and made.group.name == "Mid"
+    assert chans.find(path, 2) is None and chans.find(path, 3) is None  # the turn is about X only
+    basis = readback(scene, arm, "Mid", (1, 21, 41, 81))[0]
+    for q, angle in zip(basis, (0.0, None, 2 * math.atan(1.0), 2 * math.atan(3.0))):
+        if angle is not None:
+            assert qangle(q, Quaternion((1, 0, 0), angle)) < 1e-5
+    assert qangle(basis[1], Quaternion((1, 0, 0), math.atan(1.0))) < 1e-5  # halfway: the slerp
+
+
+@pytest.mark.parametrize("mode", ["XZY", "ZYX"])
+def test_euler_bone_keeps_keyed_values(scene, mode):
+    arm = make_rig(scene)
+    key_tip(arm, mode)
+    select_bones(arm, {"Tip"})
+    before = scene_fingerprint()
+    other = {k: v for k, v in fcurves(arm).items() if k[0] != 'pose.bones["Tip"].rotation_euler'}
+    assert bpy.ops.spline_motion.smooth_rotation(method="SLERP") == {"FINISHED"}
+    assert scene_fingerprint() != before
+    chans = anim.channels(arm)
+    path = 'pose.bones["Tip"].rotation_euler'
+    for f, e in zip(KEY_FRAMES, EULERS):  # the keyed Euler values themselves
+        assert np.abs([chans.find(path, i).evaluate(f) - e[i] for i in range(3)]).max() < 1e-6
+    frames = np.arange(KEY_FRAMES[0], KEY_FRAMES[-1] + 1)
+    keys = [Euler(e, mode).to_quaternion() for e in EULERS]
+    basis = readback(scene, arm, "Tip", frames)[0]
+    for f, q in zip(KEY_FRAMES, keys):
+        assert qangle(basis[f - frames[0]], q) < 1e-5
+    ours, slerp = per_frame(basis), per_frame(slerp_through(keys, frames))
+    assert np.abs(ours - slerp).max() < 5e-5  # SLERP through the keys is the slerp (float32 quaternions)
+    assert {k: v for k, v in fcurves(arm).items() if k[0] != path} == other
+
+
+def test_all_selected_bones_in_one_run_into_a_new_action(scene):
+    arm = make_rig(scene)
+    keys = sign_flip_keys()
+    key_mid(arm, keys)
+    key_tip(arm)
+    old = arm.animation_data.action
+    old_curves = fcurves(arm)
+    select_bones(arm, {"Mid", "Tip", "Root"})
+    assert bpy.ops.spline_motion.smooth_rotation(new_action=True) == {"FINISHED"}
+    new = arm.animation_data.action
+    assert new != old and len(bpy.data.actions) == 2
+    frames = np.arange(KEY_FRAMES[0], KEY_FRAMES[-1] + 1)
+    check_smooth(readback(scene, arm, "Mid", frames)[0], keys, frames)
+    root = readback(scene, arm, "Root", (1, 41, 81))[0]
+    for q, want in zip(root, (Quaternion(), axis_quat((1, 0.2, 0), 40), axis_quat((0.2, 1, 0.3), -30))):
+        assert qangle(q, want) < 1e-5
+    # the original action is as it was
+    arm.animation_data.action = old
+    if anim.LAYERED:
+        arm.animation_data.action_slot = old.slots[0]
+    assert fcurves(arm) == old_curves
+
+
+def test_shared_action_is_refused_and_nothing_changes(scene):
+    arm = make_rig(scene)
+    key_mid(arm, sign_flip_keys())
+    twin = arm.copy()  # a second rig playing the same action
+    scene.collection.objects.link(twin)
+    select_bones(arm, {"Mid"})
+    before = scene_fingerprint()
+    with pytest.raises(RuntimeError, match="shares its action"):
+        bpy.ops.spline_motion.smooth_rotation()
+    assert scene_fingerprint() == before
+
+
+def test_bone_without_rotation_keys_is_named(scene):
+    arm = make_rig(scene)
+    key_mid(arm, sign_flip_keys())
+    select_bones(arm, {"Mid", "Tip"})
+    before = scene_fingerprint()
+    with pytest.raises(RuntimeError, match="Rig: Tip has no keys on rotation_quaternion"):
+        bpy.ops.spline_motion.smooth_rotation()
+    assert scene_fingerprint() == before
+
+
+@pytest.mark.parametrize("op", ["retime_motion", "keys_to_curve", "measure_motion"])
+def test_other_operators_refuse_bones(scene, op):
+    arm = make_rig(scene)
+    key_mid(arm, sign_flip_keys())
+    select_bones(arm, {"Mid"})
+    before = scene_fingerprint()
+    with pytest.raises(RuntimeError, match="does not support pose bones yet"):
+        getattr(bpy.ops.spline_motion, op)()
+    assert scene_fingerprint() == before
