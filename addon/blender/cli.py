@@ -160,6 +160,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "(spline_motion.smooth_rotation).")
     _io_args(p)
     p.add_argument("--objects", nargs="+", required=True, metavar="NAME", help="objects with rotation keys")
+    p.add_argument("--bones", nargs="+", metavar="NAME",
+                   help="pose bones of the armature given with --objects (one armature) to smooth instead of it")
     p.add_argument("--method", choices=[m[0].lower().replace("_", "-") for m in properties.ROTATION_METHODS],
                    default="catmull-rom", help="spherical spline (default catmull-rom)")
     p.add_argument("--constant-angular-speed", action="store_true", help="turn at constant angular speed")
@@ -173,6 +175,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "(spline_motion.measure_motion). Writes nothing.")
     p.add_argument("input", nargs="?", help="the .blend file to read (default: the file Blender has open)")
     p.add_argument("--object", required=True, metavar="NAME", help="the object to measure")
+    p.add_argument("--bone", metavar="NAME", help="measure this pose bone's head (of the armature given with --object)")
     p.add_argument("--samples", type=int, default=1, help="samples per frame (default 1)")
     _frame_args(p)
     ops_update.add_rebake_parser(sub, _io_args)
@@ -323,6 +326,7 @@ def _cmd_retime(args) -> str:
 
 
 def _cmd_smooth(args) -> str:
+    from .bones import named_bones
     from .ops_rotation import run_smooth
 
     def fill(opts):
@@ -330,8 +334,16 @@ def _cmd_smooth(args) -> str:
         opts.constant_angular_speed = args.constant_angular_speed
         opts.shortest_turns = args.shortest_turns
 
+    def targets():
+        obs = _objects(args.objects)
+        if not args.bones:
+            return obs
+        if len(obs) != 1:
+            raise CliError("--bones needs exactly one armature in --objects")
+        return named_bones(obs[0], args.bones)
+
     return _write_command(args, properties.rotation_props(), fill,
-                          lambda scene, opts: run_smooth(bpy.context, scene, _objects(args.objects), opts))
+                          lambda scene, opts: run_smooth(bpy.context, scene, targets(), opts))
 
 
 def _cmd_measure(args) -> str:
@@ -339,6 +351,10 @@ def _cmd_measure(args) -> str:
 
     _open(args.input)
     ob = _objects([args.object])[0]
+    if args.bone:
+        from .bones import named_bones
+
+        ob = named_bones(ob, [args.bone])[0]
     with _scene(args.scene) as scene:
         f0, f1 = args.frames if args.frames else (scene.frame_start, scene.frame_end)
         return run_measure(scene, ob, int(f0), int(f1), args.samples, digits=9)

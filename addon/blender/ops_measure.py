@@ -1,4 +1,5 @@
-"""``spline_motion.measure_motion``: length and speed of the active object as Blender
+"""``spline_motion.measure_motion``: length and speed of the active object (in Pose
+Mode: the active bone's head, ``armature.matrix_world @ pose_bone.matrix``) as Blender
 evaluates it now (parents, constraints, drivers and all), frame by frame."""
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ import bpy
 import numpy as np
 
 from . import properties
-from .bones import refuse_bones
+from .bones import in_pose_mode, is_bone, label
 from .errors import SplineMotionError
 from .frame_ranges import MAX_FRAMES, frame_range, scene_fps
 from .ops_common import SplineMotionOperator, active_object, progress
@@ -20,7 +21,8 @@ from .write import ChannelKeys, write_channels
 class Measurement:
     """Motion sampled by Blender.
 
-    times : (n,) frames sampled. positions : (n, 3) world positions of the origin.
+    times : (n,) frames sampled. positions : (n, 3) world positions of the origin (of
+    a bone: its head).
     steps : (n-1,) distances between samples. speeds : (n-1,) scene units per second
     over each step. turns : (n-1,) radians turned over each step (world orientation).
     frames : (k,) whole frames; frame_speed : (k,) speed over the frame ending there
@@ -51,9 +53,18 @@ def _rotation_angles(mats: np.ndarray) -> np.ndarray:
     return np.arctan2(sin, cos)
 
 
+def world_matrix(owner) -> np.ndarray:
+    """The evaluated world matrix (4, 4) of an object, or of a pose bone (its head and
+    axes: ``armature.matrix_world @ pose_bone.matrix``)."""
+    if is_bone(owner):
+        return np.array(owner.id_data.matrix_world) @ np.array(owner.matrix)
+    return np.array(owner.matrix_world)
+
+
 def measure(scene, ob, f0: int, f1: int, samples_per_frame: int = 1, report_progress=None) -> Measurement:
-    """Sample ``ob.matrix_world`` at ``samples_per_frame`` times per frame over f0..f1
-    (``frame_set`` per sample; the current frame is restored)."""
+    """Sample the world matrix of ``ob`` (an object or a pose bone, ``world_matrix``) at
+    ``samples_per_frame`` times per frame over f0..f1 (``frame_set`` per sample; the
+    current frame is restored)."""
     if f1 <= f0:
         raise SplineMotionError(f"frame range {f0}..{f1}: the last frame must come after the first")
     spf = int(samples_per_frame)
@@ -72,7 +83,7 @@ def measure(scene, ob, f0: int, f1: int, samples_per_frame: int = 1, report_prog
         for i in range(n):
             whole = f0 + i // spf
             scene.frame_set(whole, subframe=(i % spf) / spf)
-            mats[i] = np.array(ob.matrix_world)
+            mats[i] = world_matrix(ob)
             if report_progress is not None and i % 64 == 0:
                 report_progress(i / n)
     finally:
@@ -89,33 +100,36 @@ def measure(scene, ob, f0: int, f1: int, samples_per_frame: int = 1, report_prog
 
 def run_measure(scene, ob, f0: int, f1: int, samples_per_frame: int = 1, key_speed: bool = False,
                 report_progress=None, digits: int = 6) -> str:
-    """Measure ``ob`` over f0..f1 (``measure``), optionally key its speed into the
-    custom property "speed", store the figures in the scene's settings, and return the
+    """Measure ``ob`` (an object or a pose bone) over f0..f1 (``measure``), optionally
+    key its speed into its custom property "speed" (a bone's: an F-curve of its
+    armature), store the figures in the scene's settings, and return the
     report (figures to ``digits`` significant digits). The one path for the operator
     and the CLI."""
     if key_speed:
         old = ob.get("speed")
         if old is not None and not isinstance(old, (int, float)):
-            raise SplineMotionError(f"{ob.name} already has a custom property \"speed\" that is not a number; "
+            raise SplineMotionError(f"{label(ob)} already has a custom property \"speed\" that is not a number; "
                                     "rename it or turn off Key Speed")
     m = measure(scene, ob, f0, f1, samples_per_frame, report_progress)
     if key_speed:
         if "speed" not in ob:
             ob["speed"] = 0.0
             ui = ob.id_properties_ui("speed")
-            ui.update(description="Speed of the object in scene units per second (Spline Motion)", min=0.0)
-        write_channels(ob, [ChannelKeys('["speed"]', 0, m.frames, m.frame_speed, group="Spline Motion")],
-                       frame_range=(f0, f1))
+            what = "the bone's head" if is_bone(ob) else "the object"
+            ui.update(description=f"Speed of {what} in scene units per second (Spline Motion)", min=0.0)
+        write_channels(ob.id_data, [ChannelKeys(ob.path_from_id('["speed"]'), 0, m.frames, m.frame_speed,
+                                                group="Spline Motion")], frame_range=(f0, f1))
     settings = getattr(scene, "spline_motion", None)
     if settings is not None:
-        settings.measured_object = ob.name
+        settings.measured_object = label(ob)
         settings.measured_length = m.length
         settings.measured_speed_min = float(m.speeds.min())
         settings.measured_speed_mean = float(m.speeds.mean())
         settings.measured_speed_max = float(m.speeds.max())
     ratio = m.speeds.max() / m.speeds.min() if m.speeds.min() > 0 else float("inf")
     g = f".{digits}g"
-    text = (f"{ob.name}, frames {f0}..{f1}: length {m.length:{g}}, speed min {m.speeds.min():{g}} / "
+    head = " (head)" if is_bone(ob) else ""
+    text = (f"{label(ob)}{head}, frames {f0}..{f1}: length {m.length:{g}}, speed min {m.speeds.min():{g}} / "
             f"mean {m.speeds.mean():{g}} / max {m.speeds.max():{g}} per second (max/min {ratio:{g}}); "
             f"turn rate max {np.degrees(m.angular_speeds.max()):.4g} deg/s")
     if key_speed:
@@ -124,7 +138,8 @@ def run_measure(scene, ob, f0: int, f1: int, samples_per_frame: int = 1, key_spe
 
 
 class SPLINE_MOTION_OT_measure_motion(SplineMotionOperator, bpy.types.Operator):
-    """Measure the length travelled and the speed of the active object as Blender evaluates it"""
+    """Measure the length travelled and the speed of the active object (in Pose Mode: the active bone's head) as
+    Blender evaluates it"""
 
     bl_idname = "spline_motion.measure_motion"
     bl_label = "Measure Motion"
@@ -138,9 +153,12 @@ class SPLINE_MOTION_OT_measure_motion(SplineMotionOperator, bpy.types.Operator):
         return True
 
     def run(self, context) -> str:
-        refuse_bones(context, "Measure Motion")
         scene = context.scene
         ob = active_object(context)
+        if in_pose_mode(context):
+            ob = context.active_pose_bone
+            if ob is None:
+                raise SplineMotionError("no active bone: click the bone to measure")
         f0, f1 = frame_range(scene, self)
         with progress(context, (f1 - f0) * self.samples_per_frame + 1) as update:
             return run_measure(scene, ob, f0, f1, self.samples_per_frame, self.key_speed, update)

@@ -269,7 +269,7 @@ def test_bone_without_rotation_keys_is_named(scene):
     assert scene_fingerprint() == before
 
 
-@pytest.mark.parametrize("op", ["retime_motion", "keys_to_curve", "measure_motion"])
+@pytest.mark.parametrize("op", ["retime_motion", "keys_to_curve"])
 def test_other_operators_refuse_bones(scene, op):
     arm = make_rig(scene)
     key_mid(arm, sign_flip_keys())
@@ -278,3 +278,66 @@ def test_other_operators_refuse_bones(scene, op):
     with pytest.raises(RuntimeError, match="does not support pose bones yet"):
         getattr(bpy.ops.spline_motion, op)()
     assert scene_fingerprint() == before
+
+
+def test_cli_smooths_the_named_bones(scene, tmp_path, capsys):
+    from addon.blender import cli
+
+    arm = make_rig(scene)
+    keys = sign_flip_keys()
+    key_mid(arm, keys)
+    key_tip(arm)
+    src, out = tmp_path / "rig.blend", tmp_path / "smoothed.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(src))
+    other = {k: v for k, v in fcurves(arm).items() if "Mid" not in k[0]}
+    assert cli.main(["smooth", str(src), "--objects", "Rig", "--bones", "Nope", "--output", str(out)]) == 1
+    assert "Rig has no bone named 'Nope'" in capsys.readouterr().err
+    assert cli.main(["smooth", str(src), "--objects", "Rig", "--bones", "Mid", "--output", str(out)]) == 0
+    assert "Rig: Mid (rotation_quaternion" in capsys.readouterr().out
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    scene, arm = bpy.context.scene, bpy.data.objects["Rig"]
+    frames = np.arange(KEY_FRAMES[0], KEY_FRAMES[-1] + 1)
+    check_smooth(readback(scene, arm, "Mid", frames)[0], keys, frames)
+    assert {k: v for k, v in fcurves(arm).items() if "Mid" not in k[0]} == other
+
+
+def test_measure_the_active_bone_head(scene):
+    arm = make_rig(scene)
+    key_mid(arm, sign_flip_keys())
+    key_tip(arm)
+    scene.frame_start, scene.frame_end = 1, 81
+    heads = []
+    for f in range(1, 82):  # the head through the armature object, the rest pose and the animated chain
+        scene.frame_set(f)
+        heads.append(np.array(arm.matrix_world @ arm.pose.bones["Tip"].head))
+    steps = np.linalg.norm(np.diff(heads, axis=0), axis=1)
+    assert steps.min() > 0.0  # the head moves (the root and Mid turn, the armature object moves)
+    select_bones(arm, {"Tip"})
+    arm.data.bones.active = arm.data.bones["Tip"]
+    assert bpy.ops.spline_motion.measure_motion(key_speed=True) == {"FINISHED"}
+    s = scene.spline_motion
+    assert s.measured_object == "Rig: Tip"
+    assert abs(s.measured_length - steps.sum()) < 1e-5 * steps.sum()
+    fps = scene.render.fps / scene.render.fps_base
+    assert abs(s.measured_speed_max - steps.max() * fps) < 1e-5 * steps.max() * fps
+    fc = anim.channels(arm).find('pose.bones["Tip"]["speed"]')
+    assert fc is not None and abs(fc.evaluate(41) - steps[39] * fps) < 1e-4 * steps[39] * fps
+    assert anim.channels(arm).find('["speed"]') is None  # nothing on the armature object itself
+
+
+def test_cli_measures_a_bone(scene, tmp_path, capsys):
+    from addon.blender import cli
+
+    arm = make_rig(scene)
+    key_mid(arm, sign_flip_keys())
+    heads = []
+    for f in (1, 2, 3):
+        scene.frame_set(f)
+        heads.append(np.array(arm.matrix_world @ arm.pose.bones["Tip"].head))
+    src = tmp_path / "rig.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(src))
+    assert cli.main(["measure", str(src), "--object", "Rig", "--bone", "Tip", "--frames", "1", "3"]) == 0
+    out = capsys.readouterr().out
+    length = float(out.split("length ")[1].split(",")[0])
+    assert "Rig: Tip (head), frames 1..3" in out
+    assert abs(length - np.linalg.norm(np.diff(heads, axis=0), axis=1).sum()) < 1e-6
