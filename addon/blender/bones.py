@@ -10,6 +10,7 @@ by bone name (``PoseBone.path_from_id``; for an object it gives the plain name).
 from __future__ import annotations
 
 import bpy
+import numpy as np
 
 from .errors import SplineMotionError
 
@@ -57,9 +58,109 @@ def channel_group(owner, default: str) -> str:
     return owner.name if is_bone(owner) else default
 
 
-def refuse_bones(context, operator: str) -> None:
-    """Refuse in Pose Mode an operator that does not act on pose bones yet (rather than
-    acting on the armature object behind the user's back)."""
-    if in_pose_mode(context):
-        raise SplineMotionError(f"{operator} does not support pose bones yet; leave Pose Mode to use it on "
-                                "objects (Smooth Rotation works on the selected bones)")
+# ------------------------------------------------------------------- location work
+def check_location_bone(pb, what: str) -> None:
+    """Refuse a bone whose location channels cannot place its head as asked: connected
+    to its parent, Relations settings under which the location does not map to the world
+    as its pose does (Local Location off, Inherit Rotation off, Inherit Scale not Full),
+    constraints on it or IK in its armature (the pose then depends on its channels),
+    or a locked location."""
+    from .targets import active_constraints
+
+    bone, name = pb.bone, label(pb)
+    if bone.use_connect:
+        raise SplineMotionError(
+            f"{name} is connected to its parent (Bone Properties > Relations > Connected): its head stays on the "
+            f"parent's tail, so its location cannot move it; {what} needs a bone that is not connected")
+    if not bone.use_local_location or not bone.use_inherit_rotation or bone.inherit_scale != "FULL":
+        raise SplineMotionError(
+            f"{name} has Relations settings under which its location keys do not follow its pose (Local "
+            "Location off, Inherit Rotation off, or Inherit Scale other than Full): turn them back to the "
+            f"defaults for {what}")
+    own = active_constraints(pb)
+    if own:
+        raise SplineMotionError(f"{name} has constraints ({', '.join(c.name for c in own)}) that change where its "
+                                f"location puts it: mute them for {what}")
+    ik = [f"{p.name}: {c.name}" for p in pb.id_data.pose.bones for c in active_constraints(p)
+          if c.type in {"IK", "SPLINE_IK"}]
+    if ik:
+        raise SplineMotionError(f"the armature {pb.id_data.name} has IK ({', '.join(ik)}), which moves the bones it "
+                                f"solves for: mute it for {what}")
+    if any(pb.lock_location):
+        raise SplineMotionError(f"{name} has a locked location (the lock icons in the Bone tab): unlock it for "
+                                f"{what}")
+
+
+def bone_maps(scene, pb, frames) -> np.ndarray:
+    """(n, 4, 4) maps from the bone's channels (its basis) to world space at ``frames``:
+    P(f) = armature.matrix_world @ pose_bone.matrix @ inv(pose_bone.matrix_basis), as
+    Blender evaluates them (``frame_set``; the current frame is restored). Exact for a
+    bone that ``check_location_bone`` accepts (its pose is then linear in its basis)."""
+    frames = np.atleast_1d(np.asarray(frames, dtype=float))
+    arm = pb.id_data
+    out = np.empty((len(frames), 4, 4))
+    cur, sub = scene.frame_current, scene.frame_subframe
+    try:
+        for i, f in enumerate(frames):
+            whole = int(np.floor(f))
+            scene.frame_set(whole, subframe=float(f - whole))
+            basis = np.array(pb.matrix_basis)
+            if abs(np.linalg.det(basis[:3, :3])) < 1e-12:
+                raise SplineMotionError(f"{label(pb)} has zero scale at frame {f:g}: where its location puts it "
+                                        "cannot be measured")
+            out[i] = np.array(arm.matrix_world) @ np.array(pb.matrix) @ np.linalg.inv(basis)
+    finally:
+        scene.frame_set(cur, subframe=sub)
+    return out
+
+
+def delta_location(owner) -> np.ndarray:
+    """The delta location (3,) of an object; a bone has none."""
+    return np.zeros(3) if is_bone(owner) else np.array(owner.delta_location, dtype=float)
+
+
+def owner_maps(scene, owner, frames) -> np.ndarray:
+    """Maps ((n or 1), 4, 4) from the location channels of ``owner`` (an object or a pose
+    bone) to world space at ``frames``."""
+    if is_bone(owner):
+        return bone_maps(scene, owner, frames)
+    from .world_maps import parent_matrices
+
+    return parent_matrices(scene, owner, frames)
+
+
+def owner_is_static(scene, owner, f0: float, f1: float) -> bool:
+    """True when the map of ``owner`` does not change over f0..f1 (a bone's is measured
+    at every whole frame and both ends)."""
+    if not is_bone(owner):
+        from .world_maps import parent_is_static
+
+        return parent_is_static(owner)
+    maps = bone_maps(scene, owner, np.unique(np.concatenate([[f0], np.arange(np.ceil(f0), np.floor(f1) + 1), [f1]])))
+    return bool(np.abs(maps - maps[:1]).max() <= 1e-9 * max(1.0, float(np.abs(maps[0]).max())))
+
+
+def to_world(owner, location: np.ndarray, maps: np.ndarray) -> np.ndarray:
+    """World positions (n, 3) of location channel values (n, 3) of an object or a bone."""
+    if is_bone(owner):
+        from ..core.channels import location_to_world as core_to_world
+
+        return core_to_world(location, maps, delta_location(owner))
+    from .world_maps import location_to_world
+
+    return location_to_world(owner, location, maps)
+
+
+def to_location(owner, world: np.ndarray, maps: np.ndarray) -> np.ndarray:
+    """Location channel values (n, 3) that put an object's origin (a bone's head) at ``world``."""
+    if is_bone(owner):
+        from ..core.channels import location_from_world
+
+        try:
+            return location_from_world(world, maps, delta_location(owner))
+        except ValueError:
+            raise SplineMotionError(f"the parent of {label(owner)} has zero scale: no location can place the "
+                                    "bone") from None
+    from .world_maps import world_to_location
+
+    return world_to_location(owner, world, maps)

@@ -12,21 +12,25 @@ import bpy
 import numpy as np
 
 from . import properties
-from .bones import refuse_bones
+from .bones import check_location_bone, in_pose_mode, is_bone, label, owner_maps, selected_bones, to_world
 from .errors import SplineMotionError
 from .ops_common import SplineMotionOperator, selected_others
-from .world_maps import location_to_world, parent_matrices
 
 
 def keyed_world_positions(scene, ob) -> tuple[np.ndarray, np.ndarray]:
-    """Key frames (n,) and world positions (n, 3) of the object's location keys."""
-    from .read_keys import location_keys
+    """Key frames (n,) and world positions (n, 3) of the location keys of ``ob`` (an
+    object, or a pose bone: its head, through the armature object, the rest pose and the
+    parent chain as Blender evaluates them)."""
+    from .read_keys import keyed_components, location_keys
 
-    frames, local = location_keys(ob)
+    if is_bone(ob):
+        check_location_bone(ob, "a curve through its keys")
+        if not keyed_components(ob.id_data, ob.path_from_id("location"), 3):
+            raise SplineMotionError(f"{label(ob)} has no keys on location; key it first")
+    frames, local = location_keys(ob.id_data, ob)
     frames = np.asarray(frames, dtype=float)
     local = np.asarray(local, dtype=float)
-    parents = parent_matrices(scene, ob, frames)
-    return frames, location_to_world(ob, local, parents)
+    return frames, to_world(ob, local, owner_maps(scene, ob, frames))
 
 
 def _distinct(points: np.ndarray, name: str) -> np.ndarray:
@@ -70,26 +74,32 @@ def new_curve_object(name: str, curve, collection) -> bpy.types.Object:
 
 
 def run_keys_to_curve(context, scene, objects, opts) -> tuple[str, list]:
-    """A curve object per object; returns the report and the new objects."""
+    """A curve object per object (or pose bone); returns the report and the new objects.
+    The new curves become the selection, the last one active; for bones the armature
+    stays active in Pose Mode."""
     if not objects:
-        raise SplineMotionError("select the objects whose location keys should become a curve")
+        raise SplineMotionError("select the objects (or, in Pose Mode, the bones) whose location keys should become "
+                                "a curve")
     plans = []
     for ob in objects:
         frames, world = keyed_world_positions(scene, ob)
         if len(frames) < 2:
-            raise SplineMotionError(f"{ob.name} has {len(frames)} location key(s); a curve needs at least two")
-        curve = curve_through(_distinct(world, ob.name), float(opts.alpha))
+            raise SplineMotionError(f"{label(ob)} has {len(frames)} location key(s); a curve needs at least two")
+        curve = curve_through(_distinct(world, label(ob)), float(opts.alpha))
         plans.append((ob, curve))
     made = []
     for ob, curve in plans:
-        collection = ob.users_collection[0] if ob.users_collection else scene.collection
+        holder = ob.id_data
+        collection = holder.users_collection[0] if holder.users_collection else scene.collection
         made.append(new_curve_object(f"{ob.name} Path", curve, collection))
+    names = ", ".join(m.name for m in made)
+    if any(is_bone(ob) for ob in objects):
+        return f"Made {names} through the keyed head positions (Catmull-Rom, alpha {opts.alpha:g}, exact Bezier)", made
     for ob in context.selected_objects:  # the new curves become the selection, the last one active
         ob.select_set(False)
     for ob in made:
         ob.select_set(True)
     context.view_layer.objects.active = made[-1]
-    names = ", ".join(m.name for m in made)
     return f"Made {names} through the keyed positions (Catmull-Rom, alpha {opts.alpha:g}, exact Bezier)", made
 
 
@@ -106,8 +116,10 @@ class SPLINE_MOTION_OT_keys_to_curve(SplineMotionOperator, bpy.types.Operator):
         return cls.poll_selection(context, "Select objects with location keys")
 
     def run(self, context) -> str:
-        refuse_bones(context, "Keys to Curve")
-        text, _made = run_keys_to_curve(context, context.scene, selected_others(context), self)
+        targets = selected_bones(context) if in_pose_mode(context) else selected_others(context)
+        if in_pose_mode(context) and not targets:
+            raise SplineMotionError("no bones selected: select the bones whose location keys should become a curve")
+        text, _made = run_keys_to_curve(context, context.scene, targets, self)
         return text
 
 

@@ -20,7 +20,18 @@ import bpy
 import numpy as np
 
 from . import properties
-from .bones import label, refuse_bones
+from .bones import (
+    channel_group,
+    check_location_bone,
+    in_pose_mode,
+    is_bone,
+    label,
+    owner_is_static,
+    owner_maps,
+    selected_bones,
+    to_location,
+    to_world,
+)
 from .errors import SplineMotionError
 from .ops_common import (
     SplineMotionOperator,
@@ -28,14 +39,10 @@ from .ops_common import (
     check_frame_span,
     fit_sparse,
     key_frames,
-    location_to_world,
-    parent_is_static,
-    parent_matrices,
     selected_others,
-    world_to_location,
 )
 from .ops_curve import _distinct
-from .write import ChannelKeys, validate, write_channels
+from .write import TRANSFORM_GROUP, ChannelKeys, validate, write_channels
 
 ARC_TOL = 1e-10
 # F-curves evaluate in float32 (as Blender does): a tighter tolerance only chases rounding noise.
@@ -43,25 +50,25 @@ FCURVE_ARC_TOL = 1e-7
 
 
 class _FCurvePath:
-    """The world-space path that the location F-curves trace, over frames, with the
-    speed protocol of ``ArcLengthTable`` (domain, breakpoints, speed). Needs a static
-    parent chain (a fixed basis-to-world map)."""
+    """The world-space path that the location F-curves of ``owner`` (an object or a pose
+    bone) trace, over frames, with the speed protocol of ``ArcLengthTable`` (domain,
+    breakpoints, speed). Needs a static parent chain (a fixed basis-to-world map)."""
 
     cyclic = False
 
-    def __init__(self, ob, frames: np.ndarray, parent: np.ndarray):
+    def __init__(self, owner, frames: np.ndarray, parent: np.ndarray):
         from .read_keys import channel_evaluators
 
-        self.ob = ob
+        self.owner = owner
         self.parent = parent
-        self.evals = channel_evaluators(ob, "location", 3)
+        self.evals = channel_evaluators(owner.id_data, owner.path_from_id("location"), 3)
         self.domain = (float(frames[0]), float(frames[-1]))
         self.breakpoints = np.asarray(frames, dtype=float)
 
     def __call__(self, t) -> np.ndarray:
         t = np.asarray(t, dtype=float)
         local = np.stack([e(t) for e in self.evals], axis=-1)
-        return location_to_world(self.ob, local.reshape(-1, 3), self.parent[None]).reshape(t.shape + (3,))
+        return to_world(self.owner, local.reshape(-1, 3), self.parent[None]).reshape(t.shape + (3,))
 
     def derivative(self, t) -> np.ndarray:
         t = np.asarray(t, dtype=float)
@@ -97,21 +104,21 @@ def sparse_warning(opts, ob, fit, what: str, error: float, unit: str) -> list[st
     return [f"WARNING: {text}"]
 
 
-def _check_stepped(ob) -> None:
+def _check_stepped(owner) -> None:
     """Refuse the F-Curve path on stepped (Constant) location keys: there is no path between them."""
     from . import anim
     from .read_keys import CONSTANT
 
-    chans = anim.channels(ob)
+    chans = anim.channels(owner.id_data)
     for i in range(3):
-        fc = chans.find("location", i) if chans is not None else None
+        fc = chans.find(owner.path_from_id("location"), i) if chans is not None else None
         if fc is None or len(fc.keyframe_points) < 2:
             continue
         ipo = np.empty(len(fc.keyframe_points), dtype=np.int32)
         fc.keyframe_points.foreach_get("interpolation", ipo)
         if (ipo[:-1] == CONSTANT).any():
             raise SplineMotionError(
-                f"{ob.name} has stepped (Constant) location keys: the F-curves jump from key to key and have no "
+                f"{label(owner)} has stepped (Constant) location keys: the F-curves jump from key to key and have no "
                 "path between them to re-time; use Path: Through Keys (a spline through the keyed positions)")
 
 
@@ -129,37 +136,46 @@ def stretches(frames: np.ndarray, world: np.ndarray, keep_holds: bool) -> tuple[
     return hold, np.flatnonzero(edge)
 
 
-def _plan(scene, ob, opts):
+def _plan(scene, owner, opts):
+    """The location keys to write for ``owner`` (an object, or a pose bone whose channels
+    are F-curves of its armature), its keyed range, length, speeds and report."""
     from ..core import CatmullRom
     from ..core.arclength import ArcLengthTable
     from .read_keys import keyed_components, location_keys, needed_components
 
+    ob, name = owner.id_data, label(owner)
     check_editable(ob, opts.new_action)
-    frames, local = location_keys(ob)
+    lpath = owner.path_from_id("location")
+    if is_bone(owner):
+        check_location_bone(owner, "re-timing")
+        if not keyed_components(ob, lpath, 3):
+            raise SplineMotionError(f"{name} has no keys on location; key it first")
+    frames, local = location_keys(ob, owner)
     frames = np.asarray(frames, dtype=float)
     local = np.asarray(local, dtype=float)
     if len(frames) < 2:
-        raise SplineMotionError(f"{ob.name} has {len(frames)} location key(s); re-timing needs at least two")
+        raise SplineMotionError(f"{name} has {len(frames)} location key(s); re-timing needs at least two")
     f0, f1 = float(frames[0]), float(frames[-1])
     check_frame_span(f0, f1, "the keyed range")
-    static = parent_is_static(ob)
+    needs_static = opts.key_mode == "SPARSE" or opts.path_source == "FCURVES"
+    static = owner_is_static(scene, owner, f0, f1) if needs_static else False
     if opts.key_mode == "SPARSE" and not static:
-        raise SplineMotionError(f"sparse keys need {ob.name}'s parent to stand still; key every N frames instead")
-    world_keys = location_to_world(ob, local, parent_matrices(scene, ob, frames))
+        raise SplineMotionError(f"sparse keys need {name}'s parent to stand still; key every N frames instead")
+    world_keys = to_world(owner, local, owner_maps(scene, owner, frames))
     hold, edges = stretches(frames, world_keys, getattr(opts, "keep_holds", True))
     if opts.path_source == "FCURVES":
         if not static:
-            raise SplineMotionError(f"the F-curve path of {ob.name} needs a parent that stands still; "
+            raise SplineMotionError(f"the F-curve path of {name} needs a parent that stands still; "
                                     "use the Catmull-Rom path")
-        _check_stepped(ob)
-        curve = _FCurvePath(ob, frames, parent_matrices(scene, ob, frames)[0])
+        _check_stepped(owner)
+        curve = _FCurvePath(owner, frames, owner_maps(scene, owner, frames)[0])
         key_param = frames
     else:
-        curve = CatmullRom(_distinct(world_keys, ob.name), alpha=float(opts.alpha))
+        curve = CatmullRom(_distinct(world_keys, name), alpha=float(opts.alpha))
         key_param = curve.times[np.concatenate([[0], np.cumsum(~hold)])]
     table = ArcLengthTable(curve, tol=FCURVE_ARC_TOL if opts.path_source == "FCURVES" else ARC_TOL)
     if not table.length > 0:
-        raise SplineMotionError(f"{ob.name} does not move between its location keys: nothing to re-time")
+        raise SplineMotionError(f"{name} does not move between its location keys: nothing to re-time")
     s_edge = table.s(key_param[edges])
     s_edge[0], s_edge[-1] = 0.0, table.length
     s_edge = np.maximum.accumulate(s_edge)
@@ -176,11 +192,11 @@ def _plan(scene, ob, opts):
         return curve(table.t(arc(t)))
 
     if opts.key_mode == "SPARSE":
-        parents = parent_matrices(scene, ob, frames[:1])
+        parents = owner_maps(scene, owner, frames[:1])
         lin = parents[0, :3, :3]
 
         def values(t):
-            return world_to_location(ob, world_at(t), parents)
+            return to_location(owner, world_at(t), parents)
 
         def slopes(t):
             t = np.asarray(t, dtype=float)
@@ -197,38 +213,41 @@ def _plan(scene, ob, opts):
         cand = np.unique(np.concatenate([np.arange(np.ceil(f0), np.floor(f1) + 1), f_edge]))
         fit, more = fit_sparse(f0, f1, values, slopes, opts.tolerance_location, world_error, candidates=cand,
                                what="location")
-        warned = sparse_warning(opts, ob, fit, "motion", fit.max_error, "scene units")
+        warned = sparse_warning(opts, owner, fit, "motion", fit.max_error, "scene units")
         times, loc, slope = fit.times, fit.values, fit.slopes
         note = "; ".join([f"{len(fit)} sparse keys (max error {fit.max_error:.3g})", *more, *warned])
     else:
         times = np.unique(np.concatenate([whole_key_frames(f0, f1, opts.key_step), f_edge]))
-        loc, slope = world_to_location(ob, world_at(times), parent_matrices(scene, ob, times)), None
+        loc, slope = to_location(owner, world_at(times), owner_maps(scene, owner, times)), None
         note = f"{len(times)} keys"
     if holds:
         note += f"; kept {len(holds)} hold(s)"
-    write = needed_components(keyed_components(ob, "location", 3), loc, np.array(ob.location, dtype=float))
+    write = needed_components(keyed_components(ob, lpath, 3), loc, np.array(owner.location, dtype=float))
     if len(write) < 3:
         note += f"; wrote location {', '.join('XYZ'[i] for i in write)} (the others do not change)"
-    keys = [ChannelKeys("location", i, times, loc[:, i], None if slope is None else slope[:, i]) for i in write]
+    group = channel_group(owner, TRANSFORM_GROUP)
+    keys = [ChannelKeys(lpath, i, times, loc[:, i], None if slope is None else slope[:, i], group) for i in write]
     moving = rates[rates > 0]
     return keys, (f0, f1), table.length, (float(moving.min()), float(moving.max())), note
 
 
 def run_retime(context, scene, objects, opts) -> str:
-    """Re-time the location keys of ``objects``; returns the report."""
+    """Re-time the location keys of ``objects`` (objects, or pose bones whose channels are
+    F-curves of their armature); returns the report."""
     from .ops_common import scene_fps
 
     if not objects:
-        raise SplineMotionError("select the objects whose location keys should be re-timed")
+        raise SplineMotionError("select the objects (or, in Pose Mode, the bones) whose location keys should be "
+                                "re-timed")
     plans = [(ob, *_plan(scene, ob, opts)) for ob in objects]
     for ob, keys, rng, *_ in plans:
-        validate(ob, keys, rng)
+        validate(ob.id_data, keys, rng)
     parts = []
     for ob, keys, rng, length, (lo, hi), note in plans:
-        write_channels(ob, keys, frame_range=rng, new_action=opts.new_action)
+        write_channels(ob.id_data, keys, frame_range=rng, new_action=opts.new_action)
         fps = scene_fps(scene)
         speed = f"{lo * fps:.6g}" if np.isclose(lo, hi, rtol=1e-9) else f"{lo * fps:.6g} to {hi * fps:.6g}"
-        parts.append(f"{ob.name}: length {length:.6g} over frames {rng[0]:g}..{rng[1]:g} at "
+        parts.append(f"{label(ob)}: length {length:.6g} over frames {rng[0]:g}..{rng[1]:g} at "
                      f"{speed} per second, {note}")
     return "Re-timed to constant speed: " + "; ".join(parts)
 
@@ -246,7 +265,11 @@ class SPLINE_MOTION_OT_retime_motion(SplineMotionOperator, bpy.types.Operator):
         return cls.poll_selection(context, "Select objects with location keys")
 
     def run(self, context) -> str:
-        refuse_bones(context, "Retime Motion")
+        if in_pose_mode(context):
+            bones = selected_bones(context)
+            if not bones:
+                raise SplineMotionError("no bones selected: select the bones whose location keys should be re-timed")
+            return run_retime(context, context.scene, bones, self)
         return run_retime(context, context.scene, selected_others(context), self)
 
 

@@ -403,9 +403,10 @@ def keyed_values(ob, data_path: str, n_components: int | None = None) -> tuple[n
     return frames, np.stack([e(frames) for e in evs], axis=1)
 
 
-def location_keys(ob) -> tuple[np.ndarray, np.ndarray]:
-    """Frames (k,) and keyed locations (k, 3) (the object's own, parent space)."""
-    return keyed_values(ob, "location", 3)
+def location_keys(ob, owner=None) -> tuple[np.ndarray, np.ndarray]:
+    """Frames (k,) and keyed locations (k, 3) of ``owner`` (default the object itself,
+    in its parent space; a pose bone of ``ob``: its ``pose.bones["name"].location``)."""
+    return keyed_values(ob, (ob if owner is None else owner).path_from_id("location"), 3)
 
 
 def rotation_path(ob) -> tuple[str, int]:

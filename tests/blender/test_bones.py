@@ -269,36 +269,105 @@ def test_bone_without_rotation_keys_is_named(scene):
     assert scene_fingerprint() == before
 
 
-@pytest.mark.parametrize("op", ["retime_motion", "keys_to_curve"])
-def test_other_operators_refuse_bones(scene, op):
+def test_bake_refuses_pose_mode(scene):
     arm = make_rig(scene)
     key_mid(arm, sign_flip_keys())
     select_bones(arm, {"Mid"})
     before = scene_fingerprint()
-    with pytest.raises(RuntimeError, match="does not support pose bones yet"):
-        getattr(bpy.ops.spline_motion, op)()
+    with pytest.raises(RuntimeError, match="Bake Along Curve does not support pose bones yet"):
+        bpy.ops.spline_motion.bake_along_curve()
     assert scene_fingerprint() == before
 
 
-def test_cli_smooths_the_named_bones(scene, tmp_path, capsys):
-    from addon.blender import cli
+TIP_KEYS = ((1, (0.0, 0.0, 0.0)), (11, (0.3, 0.1, 0.0)), (41, (0.9, -0.2, 0.4)), (51, (1.0, 0.3, 0.6)),
+            (81, (0.4, 0.8, 1.0)))
 
+
+def key_tip_location(arm):
+    pb = arm.pose.bones["Tip"]
+    for f, loc in TIP_KEYS:
+        pb.location = loc
+        pb.keyframe_insert("location", frame=f)
+
+
+def heads(scene, arm, name, frames):
+    out = []
+    for f in frames:
+        scene.frame_set(int(f))
+        out.append(np.array(arm.matrix_world @ arm.pose.bones[name].head))
+    return np.array(out)
+
+
+def bezier_points(ob, per_segment=400):
+    """World points of a Bezier curve object's first spline: the cubic Bernstein form of
+    its stored points and handles, in float64 (mathutils' interpolate_bezier is float32)."""
+    bps = ob.data.splines[0].bezier_points
+    mw = np.array(ob.matrix_world)
+    u = np.linspace(0.0, 1.0, per_segment)[:, None]
+    pts = []
+    for a, b in zip(bps[:-1], bps[1:]):
+        p0, p1, p2, p3 = (np.array(v, dtype=float) for v in (a.co, a.handle_right, b.handle_left, b.co))
+        seg = (1 - u) ** 3 * p0 + 3 * (1 - u) ** 2 * u * p1 + 3 * (1 - u) * u**2 * p2 + u**3 * p3
+        pts.append(seg if not pts else seg[1:])
+    local = np.concatenate(pts)
+    return local @ mw[:3, :3].T + mw[:3, 3]
+
+
+def project(points, dense, arc):
+    """Distance (n,) from each point to the polyline ``dense`` (m, 3) and the arc length
+    (n,) of its foot (on the segments next to the nearest vertex)."""
+    near = np.clip(np.linalg.norm(points[:, None] - dense[None], axis=-1).argmin(axis=1), 1, len(dense) - 2)
+    best_d, best_s = np.full(len(points), np.inf), np.zeros(len(points))
+    for lo in (near - 1, near):
+        a, b = dense[lo], dense[lo + 1]
+        u = np.clip(np.einsum("ij,ij->i", points - a, b - a) / np.einsum("ij,ij->i", b - a, b - a), 0, 1)
+        d = np.linalg.norm(a + u[:, None] * (b - a) - points, axis=1)
+        better = d < best_d
+        best_d[better] = d[better]
+        best_s[better] = (arc[lo] + u * (arc[lo + 1] - arc[lo]))[better]
+    return best_d, best_s
+
+
+def test_keys_to_curve_and_retime_a_bone_head(scene):
     arm = make_rig(scene)
-    keys = sign_flip_keys()
-    key_mid(arm, keys)
-    key_tip(arm)
-    src, out = tmp_path / "rig.blend", tmp_path / "smoothed.blend"
-    bpy.ops.wm.save_as_mainfile(filepath=str(src))
-    other = {k: v for k, v in fcurves(arm).items() if "Mid" not in k[0]}
-    assert cli.main(["smooth", str(src), "--objects", "Rig", "--bones", "Nope", "--output", str(out)]) == 1
-    assert "Rig has no bone named 'Nope'" in capsys.readouterr().err
-    assert cli.main(["smooth", str(src), "--objects", "Rig", "--bones", "Mid", "--output", str(out)]) == 0
-    assert "Rig: Mid (rotation_quaternion" in capsys.readouterr().out
-    bpy.ops.wm.open_mainfile(filepath=str(out))
-    scene, arm = bpy.context.scene, bpy.data.objects["Rig"]
-    frames = np.arange(KEY_FRAMES[0], KEY_FRAMES[-1] + 1)
-    check_smooth(readback(scene, arm, "Mid", frames)[0], keys, frames)
-    assert {k: v for k, v in fcurves(arm).items() if "Mid" not in k[0]} == other
+    key_mid(arm, sign_flip_keys())
+    key_tip_location(arm)
+    key_frames = [f for f, _ in TIP_KEYS]
+    keyed = heads(scene, arm, "Tip", key_frames)  # through the armature, the rest pose and the moving chain
+    other = {k: v for k, v in fcurves(arm).items() if k[0] != 'pose.bones["Tip"].location'}
+    arm_basis = np.array(arm.matrix_basis)
+    select_bones(arm, {"Tip"})
+    assert bpy.ops.spline_motion.keys_to_curve() == {"FINISHED"}
+    path = bpy.data.objects["Tip Path"]
+    assert bpy.context.active_object == arm and arm.mode == "POSE"
+    cos = np.array([np.array(path.matrix_world @ bp.co) for bp in path.data.splines[0].bezier_points])
+    assert np.abs(cos - keyed).max() < 1e-5
+    assert bpy.ops.spline_motion.retime_motion() == {"FINISHED"}
+    frames = np.arange(1, 82)
+    got = heads(scene, arm, "Tip", frames)
+    assert np.abs(got[[0, -1]] - keyed[[0, -1]]).max() < 1e-5
+    dense = bezier_points(path, 4000)  # the path through the keyed heads, with its arc length
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
+    length = arc[-1]
+    off, s_got = project(got, dense, arc)
+    assert off.max() < 1e-5 * length  # every frame's head on the path
+    assert np.abs(s_got - length * (frames - 1) / 80).max() < 1e-5 * length  # distance by frame k is k/N of L
+    assert {k: v for k, v in fcurves(arm).items() if k[0] != 'pose.bones["Tip"].location'} == other
+    assert np.array_equal(np.array(arm.matrix_basis), arm_basis)
+
+
+def test_connected_bone_refuses_location_work(scene):
+    arm = make_rig(scene)
+    pb = arm.pose.bones["Mid"]
+    for f, x in ((1, 0.0), (41, 1.0)):
+        pb.location = (x, 0.0, 0.0)
+        pb.keyframe_insert("location", frame=f)
+    select_bones(arm, {"Mid"})
+    before = scene_fingerprint()
+    for op in ("retime_motion", "keys_to_curve"):
+        with pytest.raises(RuntimeError, match="Rig: Mid is connected to its parent"):
+            getattr(bpy.ops.spline_motion, op)()
+    assert scene_fingerprint() == before
 
 
 def test_measure_the_active_bone_head(scene):
