@@ -147,6 +147,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "(spline_motion.retime_motion).")
     _io_args(p)
     p.add_argument("--objects", nargs="+", required=True, metavar="NAME", help="objects with location keys")
+    p.add_argument("--bones", nargs="+", metavar="NAME",
+                   help="pose bones of the armature given with --objects (one armature) to re-time instead of it")
     p.add_argument("--path", choices=["catmull-rom", "fcurves"], default="catmull-rom",
                    help="the path through the keys (default catmull-rom) or the F-curves as they are")
     p.add_argument("--alpha", type=float, default=0.5, help="Catmull-Rom alpha (default 0.5, centripetal)")
@@ -246,6 +248,18 @@ def _objects(names: list[str]) -> list:
     return obs
 
 
+def _targets(args) -> list:
+    """The objects of ``--objects``, or with ``--bones`` those pose bones of its one armature."""
+    from .bones import named_bones
+
+    obs = _objects(args.objects)
+    if not getattr(args, "bones", None):
+        return obs
+    if len(obs) != 1:
+        raise CliError("--bones needs exactly one armature in --objects")
+    return named_bones(obs[0], args.bones)
+
+
 def _frames(opts: SimpleNamespace, args) -> None:
     if getattr(args, "frames", None):
         opts.use_scene_range = False
@@ -322,11 +336,10 @@ def _cmd_retime(args) -> str:
         opts.keep_holds = not args.no_holds
 
     return _write_command(args, properties.retime_props(), fill,
-                          lambda scene, opts: run_retime(bpy.context, scene, _objects(args.objects), opts))
+                          lambda scene, opts: run_retime(bpy.context, scene, _targets(args), opts))
 
 
 def _cmd_smooth(args) -> str:
-    from .bones import named_bones
     from .ops_rotation import run_smooth
 
     def fill(opts):
@@ -334,16 +347,8 @@ def _cmd_smooth(args) -> str:
         opts.constant_angular_speed = args.constant_angular_speed
         opts.shortest_turns = args.shortest_turns
 
-    def targets():
-        obs = _objects(args.objects)
-        if not args.bones:
-            return obs
-        if len(obs) != 1:
-            raise CliError("--bones needs exactly one armature in --objects")
-        return named_bones(obs[0], args.bones)
-
     return _write_command(args, properties.rotation_props(), fill,
-                          lambda scene, opts: run_smooth(bpy.context, scene, targets(), opts))
+                          lambda scene, opts: run_smooth(bpy.context, scene, _targets(args), opts))
 
 
 def _cmd_measure(args) -> str:

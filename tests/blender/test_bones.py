@@ -410,3 +410,23 @@ def test_cli_measures_a_bone(scene, tmp_path, capsys):
     length = float(out.split("length ")[1].split(",")[0])
     assert "Rig: Tip (head), frames 1..3" in out
     assert abs(length - np.linalg.norm(np.diff(heads, axis=0), axis=1).sum()) < 1e-6
+
+
+def test_cli_retimes_a_bone(scene, tmp_path, capsys):
+    from addon.blender import cli
+
+    arm = make_rig(scene)
+    key_tip_location(arm)
+    keyed = heads(scene, arm, "Tip", [f for f, _ in TIP_KEYS])
+    src, out = tmp_path / "rig.blend", tmp_path / "retimed.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(src))
+    assert cli.main(["retime", str(src), "--objects", "Rig", "Rig", "--bones", "Tip", "--output", str(out)]) == 1
+    assert "--bones needs exactly one armature" in capsys.readouterr().err
+    assert cli.main(["retime", str(src), "--objects", "Rig", "--bones", "Tip", "--output", str(out)]) == 0
+    assert "Rig: Tip: length" in capsys.readouterr().out
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    scene, arm = bpy.context.scene, bpy.data.objects["Rig"]
+    got = heads(scene, arm, "Tip", np.arange(1, 82))
+    assert np.abs(got[[0, -1]] - keyed[[0, -1]]).max() < 1e-5
+    steps = np.linalg.norm(np.diff(got, axis=0), axis=1)
+    assert steps.max() < 1.01 * steps.mean()  # even spacing (chords of a gently curved path)
