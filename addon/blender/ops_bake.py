@@ -395,9 +395,8 @@ class SPLINE_MOTION_OT_bake_along_curve(SplineMotionOperator, bpy.types.Operator
     @classmethod
     def poll(cls, context):
         ob = context.active_object
-        if in_pose_mode(context):
-            cls.poll_message_set("Bake Along Curve does not support pose bones yet; leave Pose Mode")
-            return False
+        if in_pose_mode(context):  # run() refuses with an ERROR that says why
+            return True
         if ob is None or ob.type not in {"CURVE", "CURVES"}:
             cls.poll_message_set("The active object must be the path (a Curve or Curves object), selected last")
             return False
@@ -407,6 +406,9 @@ class SPLINE_MOTION_OT_bake_along_curve(SplineMotionOperator, bpy.types.Operator
         return True
 
     def run(self, context) -> str:
+        if in_pose_mode(context):
+            raise SplineMotionError("Bake Along Curve does not support pose bones yet: leave Pose Mode to bake "
+                                    "objects (select them, then the path last)")
         scene = context.scene
         path_ob = context.active_object
         objects = selected_others(context, exclude=path_ob)

@@ -274,7 +274,7 @@ def test_bake_refuses_pose_mode(scene):
     key_mid(arm, sign_flip_keys())
     select_bones(arm, {"Mid"})
     before = scene_fingerprint()
-    with pytest.raises(RuntimeError, match="Bake Along Curve does not support pose bones yet"):
+    with pytest.raises(RuntimeError, match="Error: Bake Along Curve does not support pose bones yet"):
         bpy.ops.spline_motion.bake_along_curve()
     assert scene_fingerprint() == before
 
