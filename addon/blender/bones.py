@@ -59,6 +59,7 @@ def channel_group(owner, default: str) -> str:
 
 
 # ------------------------------------------------------------------- location work
+STATIC_TOL = 1e-6  # relative: bone maps that differ less (float32 pose matrices) stand still
 def check_location_bone(pb, what: str) -> None:
     """Refuse a bone whose location channels cannot place its head as asked: connected
     to its parent, Relations settings under which the location does not map to the world
@@ -137,7 +138,7 @@ def owner_is_static(scene, owner, f0: float, f1: float) -> bool:
 
         return parent_is_static(owner)
     maps = bone_maps(scene, owner, np.unique(np.concatenate([[f0], np.arange(np.ceil(f0), np.floor(f1) + 1), [f1]])))
-    return bool(np.abs(maps - maps[:1]).max() <= 1e-9 * max(1.0, float(np.abs(maps[0]).max())))
+    return bool(np.abs(maps - maps[:1]).max() <= STATIC_TOL * max(1.0, float(np.abs(maps[0]).max())))
 
 
 def to_world(owner, location: np.ndarray, maps: np.ndarray) -> np.ndarray:

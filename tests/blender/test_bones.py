@@ -430,3 +430,55 @@ def test_cli_retimes_a_bone(scene, tmp_path, capsys):
     assert np.abs(got[[0, -1]] - keyed[[0, -1]]).max() < 1e-5
     steps = np.linalg.norm(np.diff(got, axis=0), axis=1)
     assert steps.max() < 1.01 * steps.mean()  # even spacing (chords of a gently curved path)
+
+
+def test_sparse_bone_keys_stay_within_tolerance(scene):
+    arm = make_rig(scene)
+    keys = sign_flip_keys()
+    key_mid(arm, keys)
+    select_bones(arm, {"Mid"})
+    frames = np.arange(KEY_FRAMES[0], KEY_FRAMES[-1] + 1)
+    assert bpy.ops.spline_motion.smooth_rotation() == {"FINISHED"}
+    dense = readback(scene, arm, "Mid", frames)[0]
+    key_mid(arm, keys)  # the original keys again (same frames), then sparse
+    tol = math.radians(0.05)
+    assert bpy.ops.spline_motion.smooth_rotation(key_mode="SPARSE", tolerance_rotation=tol) == {"FINISHED"}
+    path = 'pose.bones["Mid"].rotation_quaternion'
+    n_keys = len(anim.channels(arm).find(path, 0).keyframe_points)
+    assert n_keys < len(frames) / 2
+    sparse = readback(scene, arm, "Mid", frames)[0]
+    assert max(qangle(a, b) for a, b in zip(sparse, dense)) < 1.05 * tol
+
+
+def test_sparse_retime_needs_a_still_parent_chain(scene):
+    arm = make_rig(scene)  # the root turns: the Tip's map moves
+    key_tip_location(arm)
+    select_bones(arm, {"Tip"})
+    scene.frame_set(scene.frame_current)  # the channels as the keys play them (measuring sets frames)
+    before = scene_fingerprint()
+    with pytest.raises(RuntimeError, match="sparse keys need Rig: Tip's parent to stand still"):
+        bpy.ops.spline_motion.retime_motion(key_mode="SPARSE")
+    assert scene_fingerprint() == before
+    for fc in [fc for fc in anim.channels(arm) if not fc.data_path.startswith('pose.bones["Tip"]')]:
+        anim.channels(arm).remove(fc)  # nothing above the tip moves now
+    arm.location = (1.0, -2.0, 0.5)
+    for pb in arm.pose.bones:
+        pb.rotation_quaternion = (1, 0, 0, 0)
+    keyed = heads(scene, arm, "Tip", [f for f, _ in TIP_KEYS])
+    assert bpy.ops.spline_motion.retime_motion(key_mode="SPARSE", tolerance_location=1e-4) == {"FINISHED"}
+    got = heads(scene, arm, "Tip", np.arange(1, 82))
+    assert np.abs(got[[0, -1]] - keyed[[0, -1]]).max() < 1e-5
+    steps = np.linalg.norm(np.diff(got, axis=0), axis=1)
+    assert np.abs(steps - steps.mean()).max() < 0.05 * steps.mean()
+
+
+def test_driven_bone_rotation_is_refused(scene):
+    arm = make_rig(scene)
+    key_mid(arm, sign_flip_keys())
+    fc = arm.pose.bones["Mid"].driver_add("rotation_quaternion", 1)
+    fc.driver.expression = "0.1"
+    select_bones(arm, {"Mid"})
+    before = scene_fingerprint()
+    with pytest.raises(RuntimeError, match="driven by a driver"):
+        bpy.ops.spline_motion.smooth_rotation()
+    assert scene_fingerprint() == before
