@@ -35,9 +35,13 @@ def axis_quat(axis, deg):
 
 
 def qangle(a, b) -> float:
-    """Angle between the rotations of two quaternions (q and -q are the same rotation)."""
-    d = abs(Quaternion(a).normalized().dot(Quaternion(b).normalized()))
-    return 2 * math.acos(min(1.0, d))
+    """Angle between the rotations of two quaternions (q and -q are the same rotation);
+    the atan2 form stays exact near 0, where acos of the dot product loses digits."""
+    a = np.array(Quaternion(a).normalized(), dtype=float)
+    b = np.array(Quaternion(b).normalized(), dtype=float)
+    if a @ b < 0:
+        b = -b
+    return 4 * math.atan2(np.linalg.norm(a - b), np.linalg.norm(a + b))
 
 
 def make_rig(scene):
@@ -482,3 +486,24 @@ def test_driven_bone_rotation_is_refused(scene):
     with pytest.raises(RuntimeError, match="driven by a driver"):
         bpy.ops.spline_motion.smooth_rotation()
     assert scene_fingerprint() == before
+
+
+def test_cli_smooths_the_named_bones(scene, tmp_path, capsys):
+    from addon.blender import cli
+
+    arm = make_rig(scene)
+    keys = sign_flip_keys()
+    key_mid(arm, keys)
+    key_tip(arm)
+    src, out = tmp_path / "rig.blend", tmp_path / "smoothed.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(src))
+    other = {k: v for k, v in fcurves(arm).items() if "Mid" not in k[0]}
+    assert cli.main(["smooth", str(src), "--objects", "Rig", "--bones", "Nope", "--output", str(out)]) == 1
+    assert "Rig has no bone named 'Nope'" in capsys.readouterr().err
+    assert cli.main(["smooth", str(src), "--objects", "Rig", "--bones", "Mid", "--output", str(out)]) == 0
+    assert "Rig: Mid (rotation_quaternion" in capsys.readouterr().out
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    scene, arm = bpy.context.scene, bpy.data.objects["Rig"]
+    frames = np.arange(KEY_FRAMES[0], KEY_FRAMES[-1] + 1)
+    check_smooth(readback(scene, arm, "Mid", frames)[0], keys, frames)
+    assert {k: v for k, v in fcurves(arm).items() if "Mid" not in k[0]} == other
