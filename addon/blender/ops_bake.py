@@ -20,7 +20,16 @@ from .errors import SplineMotionError
 from .frame_ranges import frame_range, key_frames, scene_fps
 from .ops_common import SplineMotionOperator, check_editable, check_hierarchy, progress, selected_others
 from .sparse import fit_sparse
-from .targets import is_animated, is_static, read_targets, rotation_path
+from .targets import (
+    active_constraints,
+    describe,
+    frame_spans,
+    is_animated,
+    is_static,
+    read_targets,
+    rotation_path,
+    suspects,
+)
 from .write import ChannelKeys, discard, restore, snapshot, validate, write_channels
 
 ARC_TOL = 1e-10  # relative tolerance of the arc-length table
@@ -241,7 +250,8 @@ def plan_bake(context, scene, objects, path_ob, opts, report_progress=None) -> P
                 dense[m.lag] = (m.curve(t), m.orientation(frames, t))
             world, rot = dense[m.lag]
             keys[ob] = _dense_keys(target, world, rot, frames)
-            idx = _check_frames(frames)
+            # where a constraint acts, it may act at any frame: check them all
+            idx = np.arange(len(frames)) if active_constraints(ob) else _check_frames(frames)
             checks[ob] = (frames[idx], world[idx], None if rot is None else rot[idx])
         ranges[ob] = tuple(target.action_frames([m.f0, m.f1]))
         warning = _float32_warning(ob, keys[ob], opts.tolerance_location)
@@ -303,25 +313,32 @@ def _verify(scene, plan: Plan, opts) -> str | None:
     from ..core.quaternion import from_matrix
 
     objects = list(plan.keys)
-    frames = next(iter(plan.checks.values()))[0]
+    frames = np.unique(np.concatenate([plan.checks[ob][0] for ob in objects]))
     pos, rot = _played(scene, objects, frames)
     sparse = opts.key_mode == "SPARSE"
     rtol = 1e-4 + (opts.tolerance_rotation if sparse else 0.0)
     for k, ob in enumerate(objects):
-        _frames, world, quats = plan.checks[ob]
+        at, world, quats = plan.checks[ob]
+        idx = np.searchsorted(frames, at)
         tol = max(1e-5 * plan.motion.length, 8 * float(np.spacing(np.float32(np.abs(world).max()))))
         tol += opts.tolerance_location if sparse else 0.0
-        err = np.linalg.norm(pos[k] - world, axis=1)
-        if err.max() > tol:
-            i = int(err.argmax())
-            return f"{ob.name} plays {err[i]:.3g} away from the path at frame {frames[i]:g} (more than {tol:.3g})"
-        if quats is not None:
-            q = from_matrix(rot[k])
+        err = np.linalg.norm(pos[k, idx] - world, axis=1)
+        miss = err > tol
+        what = f"plays {err.max():.3g} away from the path (more than {tol:.3g})"
+        if quats is not None and not miss.any():
+            q = from_matrix(rot[k, idx])
             angle = 2 * np.arccos(np.clip(np.abs((q * quats).sum(-1)), 0.0, 1.0))
-            if angle.max() > rtol:
-                i = int(angle.argmax())
-                return (f"{ob.name} plays turned {np.degrees(angle[i]):.3g} degrees from the path's orientation at "
-                        f"frame {frames[i]:g}")
+            miss = angle > rtol
+            what = f"is turned up to {np.degrees(angle.max()):.3g} degrees away from the path's orientation"
+        if miss.any():
+            where = frame_spans(at[miss])
+            if active_constraints(ob):
+                cons = describe(suspects(ob), ob)
+                return (f"{ob.name} {what} at {where}: its constraints ({cons}) act on its own motion "
+                        "there; mute them (the eye icon in the "
+                        "Constraints tab) or bake a range where they do not act")
+            return (f"{ob.name} {what} at {where}: something else moves it (drivers, constraints, NLA strips "
+                    "above its action, or modifiers of its F-curves)")
     return None
 
 
@@ -349,8 +366,7 @@ def apply_plan(plan: Plan, opts, scene=None) -> int:
         for snap in reversed(snaps):
             restore(snap)
         raise SplineMotionError(
-            f"after writing the keys, {why}: something else moves it (drivers, constraints, NLA strips above its "
-            "action, or modifiers of its F-curves); nothing was changed"
+            f"after writing the keys, {why}; nothing was changed"
         )
     for snap in snaps:
         discard(snap)

@@ -24,6 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from mathutils import Matrix
 
 from ..core import channels as core_channels
 from . import anim
@@ -36,7 +37,29 @@ _PROBE = np.array([[0.8, -0.36, 0.48, 0.37], [0.6, 0.48, -0.64, -0.21], [0.0, 0.
 
 # ------------------------------------------------------------------- what moves
 def active_constraints(ob) -> list:
-    return [c for c in getattr(ob, "constraints", ()) if c.enabled and c.influence > 0]
+    """Constraints of ``ob`` that act now, or may act at another frame (a property of
+    theirs is keyed or driven)."""
+    animated = animated_constraints(ob)
+    return [c for c in getattr(ob, "constraints", ())
+            if (c.enabled and c.influence > 0) or c.name in animated]
+
+
+def animated_constraints(ob) -> set[str]:
+    """Names of the constraints of ``ob`` with a keyed or driven property."""
+    ad = getattr(ob, "animation_data", None)
+    if ad is None or not len(getattr(ob, "constraints", ())):
+        return set()
+    paths = [d.data_path for d in ad.drivers]
+    chans = anim.channels(ob) if ad.action is not None else None
+    if chans is not None:
+        paths += [fc.data_path for fc in chans if not fc.mute]
+    if any(len(t.strips) and not t.mute for t in ad.nla_tracks):  # NLA strips may key any of them
+        return {c.name for c in ob.constraints}
+    out = set()
+    for p in paths:
+        if p.startswith('constraints["'):
+            out.add(p[len('constraints["'):].split('"]', 1)[0])
+    return out
 
 
 def is_animated(ob) -> bool:
@@ -213,23 +236,51 @@ def _measured_map(ob, depsgraph) -> np.ndarray:
         ) from None
 
 
-def _probe(view_layer, depsgraph, ob, pmap: np.ndarray) -> float:
-    """Give ``ob`` another basis, re-evaluate and return how far Blender's matrix_world
-    is from ``pmap @ basis`` (relative). The caller puts the channels back."""
-    ob.matrix_basis = _PROBE.tolist()  # rows, as mathutils gives them
-    view_layer.update()
-    ev = ob.evaluated_get(depsgraph)
-    want = pmap @ np.array(ev.matrix_basis)
-    return float(np.abs(want - np.array(ev.matrix_world)).max() / max(1.0, np.abs(want[:3, 3]).max()))
+INDEPENDENT = {"CHILD_OF", "FOLLOW_PATH"}
+"""Constraint types whose effect, at full influence, does not depend on the object's own channels."""
 
 
-def _refuse_constraints(ob) -> None:
-    names = [c.name for c in active_constraints(ob) if c.type not in {"CHILD_OF"}] or [
-        c.name for c in active_constraints(ob)]
-    listed = ", ".join(f"'{n}'" for n in names)
+def suspects(ob) -> list:
+    """The active constraints of ``ob`` that may make its world motion depend on its own
+    channels: those of other types than ``INDEPENDENT``, or with partial or animated
+    influence; all of them when none is."""
+    animated = animated_constraints(ob)
+    cons = active_constraints(ob)
+    return [c for c in cons if c.type not in INDEPENDENT or c.influence < 1.0 or c.name in animated] or cons
+
+
+def frame_spans(frames) -> str:
+    """'frames 40..46, 60' (or 'frame 37') for the sorted frames ``frames``."""
+    frames = [float(f) for f in frames]
+    spans, start = [], 0
+    for i in range(1, len(frames) + 1):
+        if i == len(frames) or frames[i] - frames[i - 1] > 1.0 + 1e-9:
+            a, b = frames[start], frames[i - 1]
+            spans.append(f"{a:g}" if a == b else f"{a:g}..{b:g}")
+            start = i
+    word = "frame" if len(frames) == 1 else "frames"
+    return f"{word} " + ", ".join(spans[:6]) + (", ..." if len(spans) > 6 else "")
+
+
+def describe(constraints, ob) -> str:
+    """"'Child Of' (Child Of, influence 0.5), ..." for a message."""
+    animated = animated_constraints(ob)
+    out = []
+    for c in constraints:
+        what = c.type.replace("_", " ").title()
+        if c.name in animated:
+            what += ", animated"
+        elif c.influence < 1.0:
+            what += f", influence {c.influence:.3g}"
+        out.append(f"'{c.name}' ({what})")
+    return ", ".join(out)
+
+
+def _refuse_constraints(ob, frames) -> None:
     raise SplineMotionError(
-        f"{ob.name} has constraints ({listed}) whose effect depends on its own location or rotation, so keys "
-        "cannot make it follow the path exactly: mute them (the eye icon in the Constraints tab) and bake again"
+        f"{ob.name} has constraints ({describe(suspects(ob), ob)}) whose effect depends on its own location or "
+        f"rotation at {frame_spans(frames)}, so keys cannot make it follow the path exactly there: mute them (the "
+        "eye icon in the Constraints tab), keep their influence at 0 or 1, or bake a range where they do not act"
     )
 
 
@@ -237,12 +288,13 @@ def _measure_pass(context, scene, moving: list, frames: np.ndarray, progress=Non
     """(len(moving), n, 4, 4) maps over ``frames`` in one ``frame_set`` pass: at each
     frame the targets' channels are set to identity and the scene re-evaluated, so a map
     never depends on the channel values (a re-bake is bit-identical). Targets with
-    constraints are probed at the first and last frame. Channels and the current frame
-    are restored."""
+    constraints are probed at every frame (another basis, re-evaluated: the map must not
+    change) and refused, naming the constraints and frames, where it does. Channels and
+    the current frame are restored."""
     view_layer = context.view_layer
     depsgraph = context.evaluated_depsgraph_get()
     probed = [k for k, ob in enumerate(moving) if active_constraints(ob)]
-    probe_at = {0, len(frames) - 1}
+    bad = {k: [] for k in probed}
     out = np.empty((len(moving), len(frames), 4, 4))
     saved = [_save(ob) for ob in moving]
     cur, sub = scene.frame_current, scene.frame_subframe
@@ -255,19 +307,31 @@ def _measure_pass(context, scene, moving: list, frames: np.ndarray, progress=Non
             view_layer.update()
             for k, ob in enumerate(moving):
                 out[k, i] = _measured_map(ob, depsgraph)
-            if i in probe_at:
-                for k in probed:
-                    err = _probe(view_layer, depsgraph, moving[k], out[k, i])
-                    _set(moving[k], _IDENTITY)
-                    if err > PROBE_TOL:
-                        _refuse_constraints(moving[k])
+            for k in probed:  # one at a time: another target's constraints may read this one
+                if _probe(view_layer, depsgraph, moving[k], out[k, i]) > PROBE_TOL:
+                    bad[k].append(f)
             if progress is not None and i % 64 == 0:
                 progress(0.5 * i / len(frames))
     finally:
         for ob, values in zip(moving, saved):
             _set(ob, values)
         scene.frame_set(cur, subframe=sub)
+    for k in probed:
+        if bad[k]:
+            _refuse_constraints(moving[k], bad[k])
     return out
+
+
+def _probe(view_layer, depsgraph, ob, pmap: np.ndarray) -> float:
+    """Give ``ob`` another basis, re-evaluate and return how far Blender's matrix_world
+    is from ``pmap @ basis`` (relative); the channels are put back to identity."""
+    ob.matrix_basis = Matrix(_PROBE.tolist())  # rows (a bare list would be read as columns)
+    view_layer.update()
+    ev = ob.evaluated_get(depsgraph)
+    want = pmap @ np.array(ev.matrix_basis)
+    err = float(np.abs(want - np.array(ev.matrix_world)).max() / max(1.0, np.abs(want[:3, 3]).max()))
+    _set(ob, _IDENTITY)
+    return err
 
 
 def read_targets(context, scene, objects, frames: np.ndarray, progress=None) -> dict:
