@@ -143,14 +143,23 @@ def _sparse_keys(target, motion: PathMotion, opts) -> tuple[list[ChannelKeys], l
             return vals[np.searchsorted(grid, t)]
 
         def rot_slopes(t):
+            # central differences inside, second-order one-sided ones within FD_STEP of the
+            # range ends (past them the motion holds: a central difference would halve the slope)
             t = np.asarray(t, dtype=float)
-            both = np.concatenate([t - FD_STEP, t + FD_STEP])
-            lo = np.clip(both, f0 - FD_STEP, f1 + FD_STEP)
-            v = rot_values(lo)
-            return (v[t.size:] - v[: t.size]) / (lo[t.size:] - lo[: t.size])[:, None]
+            h = FD_STEP
+            side = np.where(t - h < f0, 1.0, np.where(t + h > f1, -1.0, 0.0))[:, None]
+            a = np.where(side[:, 0] == 0, t - h, t)
+            b = np.where(side[:, 0] == 0, t + h, t + side[:, 0] * h)
+            c = t + side[:, 0] * 2 * h
+            v = rot_values(np.concatenate([a, b, c]))
+            va, vb, vc = v[: t.size], v[t.size: 2 * t.size], v[2 * t.size:]
+            central = (vb - va) / (2 * h)
+            one_sided = side * (-3 * va + 4 * vb - vc) / (2 * h)
+            return np.where(side == 0, central, one_sided)
 
         err = quaternion_angle_error if channel != "rotation_euler" else euler_angle_error(ob.rotation_mode)
-        rfit, more = fit_sparse(f0, f1, rot_values, rot_slopes, opts.tolerance_rotation, err, what="rotation")
+        rfit, more = fit_sparse(f0, f1, rot_values, rot_slopes, opts.tolerance_rotation, err, what="rotation",
+                                 degrees=True)
         at = target.action_frames(rfit.times)
         keys += [ChannelKeys(channel, i, at, rfit.values[:, i], rfit.slopes[:, i] / scale)
                  for i in range(rfit.values.shape[1])]

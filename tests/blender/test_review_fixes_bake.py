@@ -113,3 +113,53 @@ def test_limit_location_with_max_z_keyed_down_is_refused(long_scene):
     with pytest.raises(RuntimeError, match="Limit Location"):
         bake([ob], path)  # before: FINISHED, 0.39 off the path at frames 37..38
     assert tuple(ob.location) == (0.0, 0.0, 0.0)  # nothing written
+
+
+# ------------------------------------------------------------------ sparse rotation keys at the range end
+def _angle(a: np.ndarray, b: np.ndarray) -> float:
+    """Angle (radians) between the unit-column rotations of two 4x4 world matrices, from
+    the skew part of Ra^T Rb (linear in the difference: float32 matrices resolve ~1e-7)."""
+    ra = a[:3, :3] / np.linalg.norm(a[:3, :3], axis=0)
+    rb = b[:3, :3] / np.linalg.norm(b[:3, :3], axis=0)
+    d = ra.T @ rb
+    return float(np.arcsin(min(1.0, 0.5 * np.linalg.norm([d[2, 1] - d[1, 2], d[0, 2] - d[2, 0], d[1, 0] - d[0, 1]]))))
+
+
+def test_sparse_rotation_keys_stay_within_the_tolerance_up_to_the_last_frame(scene):  # noqa: F811
+    """Truth: the same motion baked dense at 10x the frame rate over 10x the frames (the
+    same seconds), compared with the sparse bake at every tenth of a frame."""
+    scene.render.fps, scene.frame_start, scene.frame_end = 240, 1, 1491
+    bpy.ops.curve.primitive_bezier_curve_add(location=(0, 0, 0), rotation=(0.3, 0.2, 0.1))
+    path = bpy.context.object
+    path.scale = (3.0, 3.0, 3.0)
+    bp = path.data.splines[0].bezier_points
+    bp[1].co, bp[1].handle_left, bp[1].handle_right = (2, 1, 0.5), (1, 2, 0), (3, -1, 1)
+    dense, sparse = cube(), cube()
+    assert bake([dense], path, orientation="FOLLOW") == {"FINISHED"}
+    scene.render.fps, scene.frame_end = 24, 150
+    assert bake([sparse], path, orientation="FOLLOW", key_mode="SPARSE") == {"FINISHED"}
+    tol = np.radians(0.01)  # the default rotation tolerance
+    worst = (0.0, 0.0)
+    for big in range(1, 1492):
+        scene.frame_set(big)
+        truth = np.array(dense.matrix_world)
+        f = 1 + (big - 1) / 10
+        scene.frame_set(int(f), subframe=f - int(f))
+        err = _angle(truth, np.array(sparse.matrix_world))
+        worst = max(worst, (err, f))
+    print(f"\nsparse rotation: worst {np.degrees(worst[0]):.4g} deg at frame {worst[1]:g} (tolerance 0.01 deg)")
+    assert worst[0] < tol * 1.1  # before: 0.0685 deg at frame 149.7 (the end slope was halved)
+
+
+def test_a_rotation_tolerance_that_cannot_be_met_is_worded_in_degrees():
+    from addon.blender.sparse import fit_sparse
+
+    def values(t):  # a corner: 1 radian per frame, turning back at frame 5.5
+        return np.abs(np.asarray(t, float)[:, None] - 5.5)
+
+    def slopes(t):
+        return np.sign(np.asarray(t, float)[:, None] - 5.5)
+
+    _fit, notes = fit_sparse(1, 10, values, slopes, np.radians(0.01), what="rotation", degrees=True)
+    print(notes)
+    assert "tolerance 0.01 deg" in notes[0] and "deg" in notes[0].rsplit("is", 1)[1]
