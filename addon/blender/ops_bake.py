@@ -37,11 +37,31 @@ FD_STEP = 1e-3  # frames: central differences of rotation slopes for sparse keys
 
 
 # ------------------------------------------------------------------- motion
-def _orientation_fn(path, opts, scene):
+def twist_options(path_ob) -> dict:
+    """``core.frames.path_orientation`` options for the path's Twist Method (legacy
+    Curves; Curves objects have none and use Minimum): Minimum is the rotation-minimizing
+    frame, Z-Up keeps the up axis at the curve's own +Z made perpendicular to the
+    tangent (as Blender's Follow Path does); Tangent is refused."""
+    mode = getattr(path_ob.data, "twist_mode", "MINIMUM") if path_ob.type == "CURVE" else "MINIMUM"
+    if mode == "MINIMUM":
+        return {}
+    if mode == "Z_UP":
+        z = np.array(path_ob.matrix_world)[:3, 2]
+        if not np.linalg.norm(z) > 0:
+            raise SplineMotionError(f"'{path_ob.name}' has a zero scale: its Z-Up twist has no up direction")
+        return {"up_mode": "world", "world_up": tuple(z / np.linalg.norm(z))}
+    raise SplineMotionError(
+        f"the Twist Method of '{path_ob.name}' is {mode.title()}, which Bake Along Curve does not follow: set it "
+        "to Minimum or Z-Up (Curve properties > Shape), or bake without orientation")
+
+
+def _orientation_fn(path, opts, scene, path_ob):
     """World orientation (n, 3, 3) at curve parameters along the path, or None."""
     if opts.orientation == "NONE":
         return None
     from ..core import frames as core_frames
+
+    twist = twist_options(path_ob)
 
     forward = properties.AXIS_NAMES[opts.forward_axis]
     up = properties.AXIS_NAMES[opts.up_axis]
@@ -52,7 +72,8 @@ def _orientation_fn(path, opts, scene):
     try:
         return core_frames.path_orientation(path.curve, forward=forward, up=up, tilt=tilt,
                                             bank=opts.bank_factor if bank else 0.0, bank_max=opts.bank_max,
-                                            gravity=core_frames.gravity(scene.unit_settings.scale_length))
+                                            gravity=core_frames.gravity(scene.unit_settings.scale_length),
+                                            **twist)
     except ValueError as err:
         raise SplineMotionError(f"cannot orient along {path.source}: {err}") from None
 
@@ -78,7 +99,7 @@ def plan_motion(context, scene, path_ob, opts):
             ease_in=float(opts.ease_in), ease_out=float(opts.ease_out))
     except ValueError as err:
         raise SplineMotionError(str(err)) from None
-    orient = _orientation_fn(path, opts, scene)
+    orient = _orientation_fn(path, opts, scene, path_ob)
     frames_fn = None
     if orient is not None:
         bank = opts.orientation == "BANK"

@@ -101,7 +101,9 @@ def orientation_props() -> dict:
             name="Forward", description="The object axis that points along the path", items=AXES, default="POS_Y",
         ),
         "up_axis": EnumProperty(
-            name="Up", description="The object axis that points up (towards world +Z, as far as the path allows)",
+            name="Up", description="The object axis that points along the path's normal, as the path's Twist Method "
+            "sets it: Minimum (world +Z at the start, then carried along without twisting, so on a spiral it may "
+            "end upside down) or Z-Up (the curve's +Z made perpendicular to the path, as Follow Path does)",
             items=AXES, default="POS_Z",
         ),
         "use_tilt": BoolProperty(

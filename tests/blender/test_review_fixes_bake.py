@@ -163,3 +163,78 @@ def test_a_rotation_tolerance_that_cannot_be_met_is_worded_in_degrees():
     _fit, notes = fit_sparse(1, 10, values, slopes, np.radians(0.01), what="rotation", degrees=True)
     print(notes)
     assert "tolerance 0.01 deg" in notes[0] and "deg" in notes[0].rsplit("is", 1)[1]
+
+
+# ------------------------------------------------------------------ the path's Twist Method
+def helix_ramp(twist: str):
+    """A Bezier spiral ramp around world Z (radius 2, climbing 0.1 per half radian, about
+    4.8 turns), auto handles, with the given Twist Method."""
+    bpy.ops.curve.primitive_bezier_curve_add()
+    path = bpy.context.object
+    path.data.splines.remove(path.data.splines[0])
+    sp = path.data.splines.new("BEZIER")
+    sp.bezier_points.add(59)
+    for i, p in enumerate(sp.bezier_points):
+        a = 0.5 * i
+        p.co = (2 * np.cos(a), 2 * np.sin(a), 0.1 * i)
+        p.handle_left_type = p.handle_right_type = "AUTO"
+    path.data.twist_mode = twist
+    return path
+
+
+def axes(scene, ob, frames) -> np.ndarray:  # noqa: F811
+    """Unit world columns (k, 3, 3) of ``ob`` at ``frames``."""
+    out = []
+    for f in frames:
+        scene.frame_set(f)
+        m = np.array(ob.matrix_world)[:3, :3]
+        out.append(m / np.linalg.norm(m, axis=0))
+    return np.array(out)
+
+
+def test_z_up_twist_keeps_the_up_axis_up_on_a_spiral_ramp_as_follow_path_does(scene):  # noqa: F811
+    scene.frame_start, scene.frame_end = 1, 200
+    path = helix_ramp("Z_UP")
+    car = cube()
+    assert bake([car], path, orientation="FOLLOW") == {"FINISHED"}
+    ref = cube()  # Blender's own Follow Path constraint, Forward Y, Up Z
+    con = ref.constraints.new("FOLLOW_PATH")
+    con.target, con.use_curve_follow, con.use_fixed_location = path, True, True
+    con.forward_axis, con.up_axis = "FORWARD_Y", "UP_Z"
+    frames = range(1, 201)
+    ours = axes(scene, car, frames)
+    theirs = []
+    for f in frames:
+        con.offset_factor = (f - 1) / 199
+        theirs.append(axes(scene, ref, [f])[0])
+    theirs = np.array(theirs)
+    fwd, up = ours[:, :, 1], ours[:, :, 2]
+    want = np.array([0.0, 0.0, 1.0]) - fwd[:, 2:3] * fwd
+    want /= np.linalg.norm(want, axis=1, keepdims=True)
+    print(f"\nZ-Up: baked up.z min {up[:, 2].min():.4f}; Follow Path up.z min {theirs[:, 2, 2].min():.4f}")
+    assert np.abs(up - want).max() < 1e-5  # world Z made perpendicular to the forward axis
+    assert up[:, 2].min() > 0.99  # before: -0.96 (rotation-minimizing, upside down at the end)
+    assert abs(up[:, 2].min() - theirs[:, 2, 2].min()) < 2e-3
+
+
+def test_minimum_twist_is_the_rotation_minimizing_frame_as_follow_path_plays_it(scene):  # noqa: F811
+    scene.frame_start, scene.frame_end = 1, 200
+    path = helix_ramp("MINIMUM")
+    car = cube()
+    assert bake([car], path, orientation="FOLLOW") == {"FINISHED"}
+    ref = cube()
+    con = ref.constraints.new("FOLLOW_PATH")
+    con.target, con.use_curve_follow, con.use_fixed_location = path, True, True
+    con.forward_axis, con.up_axis, con.offset_factor = "FORWARD_Y", "UP_Z", 1.0
+    end_ours, end_theirs = axes(scene, car, [200])[0], axes(scene, ref, [200])[0]
+    print(f"\nMinimum: up.z at the end {end_ours[2, 2]:.4f} (Follow Path {end_theirs[2, 2]:.4f})")
+    assert abs(end_ours[2, 2] - end_theirs[2, 2]) < 5e-3
+
+
+def test_tangent_twist_is_refused_naming_it(scene):  # noqa: F811
+    path = helix_ramp("TANGENT")
+    car = cube()
+    with pytest.raises(RuntimeError, match="Twist Method .* is Tangent"):
+        bake([car], path, orientation="FOLLOW")
+    assert car.animation_data is None
+    assert bake([car], path) == {"FINISHED"}  # without orientation the twist does not matter
