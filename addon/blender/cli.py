@@ -241,12 +241,17 @@ def _scene(name: str | None):
         window.scene = active
 
 
-def _objects(names: list[str]) -> list:
+def _objects(names: list[str], scene=None) -> list:
+    """The objects named ``names``; with ``scene``, each must be in it."""
     obs = []
     for name in names:
         ob = bpy.data.objects.get(name)
         if ob is None:
             raise CliError(f"no object named {name!r} in the file")
+        if scene is not None and scene.objects.get(name) is None:
+            where = [s.name for s in bpy.data.scenes if s.objects.get(name) is not None]
+            hint = f"it is in {', '.join(repr(w) for w in where)}" if where else "it is in no scene"
+            raise CliError(f"object {name!r} is not in scene {scene.name!r} ({hint}); give --scene with its scene")
         obs.append(ob)
     return obs
 
@@ -310,13 +315,13 @@ def _cmd_bake(args) -> str:
         opts.bank_factor, opts.bank_max = args.bank_factor, radians(args.bank_max)
 
     def run(scene, opts):
-        path = _objects([args.curve])[0]
+        path = _objects([args.curve], scene)[0]
         if path.type not in {"CURVE", "CURVES"}:
             raise CliError(f"--curve {path.name!r} is a {path.type.lower()} object, not a Curve or Curves object")
         if path.name in args.objects:
             raise CliError(f"--objects names {path.name!r}, which is the path (--curve): list only the objects to "
                            "move along it")
-        return run_bake(bpy.context, scene, _objects(args.objects), path, opts)
+        return run_bake(bpy.context, scene, _objects(args.objects, scene), path, opts)
 
     return _write_command(args, properties.bake_props(), fill, run)
 

@@ -66,7 +66,8 @@ def _orientation_fn(path, opts, scene, path_ob):
     forward = properties.AXIS_NAMES[opts.forward_axis]
     up = properties.AXIS_NAMES[opts.up_axis]
     if forward.lstrip("-") == up.lstrip("-"):
-        raise SplineMotionError(f"the forward axis ({forward}) and the up axis ({up}) must differ")
+        raise SplineMotionError(f"the forward axis ({forward}) and the up axis ({up}) must not be parallel: pick "
+                                "an up axis at right angles to the forward one")
     tilt = path.tilt if opts.use_tilt else None
     bank = opts.orientation == "BANK"
     try:
@@ -254,6 +255,8 @@ def plan_bake(context, scene, objects, path_ob, opts, report_progress=None) -> P
     for ob in objects:
         check_editable(ob, opts.new_action)
     check_hierarchy(objects, path_ob)
+    for ob in objects:
+        _check_deltas(ob)
     motion, path = plan_motion(context, scene, path_ob, opts)
     notes, warnings = list(motion.notes), _path_warnings(path_ob)
     sparse = opts.key_mode == "SPARSE"
@@ -290,6 +293,25 @@ def plan_bake(context, scene, objects, path_ob, opts, report_progress=None) -> P
         if report_progress is not None:
             report_progress(0.5 + 0.3 * (i + 1) / len(objects))
     return Plan(motion, path.source, keys, ranges, notes, warnings, checks)
+
+
+_DELTAS = ("delta_location", "delta_rotation_euler", "delta_rotation_quaternion", "delta_scale")
+
+
+def _check_deltas(ob) -> None:
+    """Refuse an object whose delta transforms are keyed or driven: the keys are
+    computed around their value at one frame."""
+    ad = ob.animation_data
+    if ad is None:
+        return
+    chans = anim.channels(ob) if ad.action is not None else None
+    paths = [d.data_path for d in ad.drivers] + ([fc.data_path for fc in chans if not fc.mute] if chans else [])
+    found = sorted({p for p in paths if p in _DELTAS})
+    if found:
+        raise SplineMotionError(
+            f"{ob.name} has animated delta transforms ({', '.join(found)} keyed or driven): the bake would put its "
+            "keys around their value at one frame only; delete those keys (Object properties > Transform > Delta "
+            "Transform) or move that motion into the ordinary channels, and bake again")
 
 
 def _followers(motion: PathMotion, objects: list, spacing: float, notes: list) -> dict:

@@ -276,7 +276,28 @@ def describe(constraints, ob) -> str:
     return ", ".join(out)
 
 
+def _scaled_follow_path(ob):
+    """(constraint, target) for a Follow Path constraint of ``ob`` to a scaled curve, or None."""
+    for c in active_constraints(ob):
+        tgt = getattr(c, "target", None)
+        if c.type == "FOLLOW_PATH" and tgt is not None:
+            scale = np.linalg.norm(np.array(tgt.matrix_world)[:3, :3], axis=0)
+            if np.abs(scale - 1.0).max() > 1e-6:
+                return c, tgt
+    return None
+
+
 def _refuse_constraints(ob, frames) -> None:
+    scaled = _scaled_follow_path(ob)
+    if scaled is not None:
+        c, tgt = scaled
+        scale = tuple(round(float(v), 4) for v in np.linalg.norm(np.array(tgt.matrix_world)[:3, :3], axis=0))
+        raise SplineMotionError(
+            f"{ob.name} has a Follow Path constraint ('{c.name}') to '{tgt.name}', which is scaled {scale}: Blender "
+            "then moves the object by its own location times the curve's scale but turns it without that scale, so "
+            "no keys can make it follow the path exactly; apply the curve's scale (Ctrl+A > Scale) or mute the "
+            "constraint, and bake again"
+        )
     raise SplineMotionError(
         f"{ob.name} has constraints ({describe(suspects(ob), ob)}) whose effect depends on its own location or "
         f"rotation at {frame_spans(frames)}, so keys cannot make it follow the path exactly there: mute them (the "
@@ -324,12 +345,18 @@ def _measure_pass(context, scene, moving: list, frames: np.ndarray, progress=Non
 
 def _probe(view_layer, depsgraph, ob, pmap: np.ndarray) -> float:
     """Give ``ob`` another basis, re-evaluate and return how far Blender's matrix_world
-    is from ``pmap @ basis`` (relative); the channels are put back to identity."""
+    is from ``pmap @ basis`` (relative) in what a bake sets: the location, and the
+    directions of the axes (their lengths, the world scale, are not baked: Follow Path
+    keeps the object's own scale on a scaled curve). The channels are put back to
+    identity."""
     ob.matrix_basis = Matrix(_PROBE.tolist())  # rows (a bare list would be read as columns)
     view_layer.update()
     ev = ob.evaluated_get(depsgraph)
     want = pmap @ np.array(ev.matrix_basis)
-    err = float(np.abs(want - np.array(ev.matrix_world)).max() / max(1.0, np.abs(want[:3, 3]).max()))
+    got = np.array(ev.matrix_world)
+    err = float(np.abs(want[:3, 3] - got[:3, 3]).max() / max(1.0, np.abs(want[:3, 3]).max()))
+    axes = [m[:3, :3] / np.maximum(np.linalg.norm(m[:3, :3], axis=0), 1e-300) for m in (want, got)]
+    err = max(err, float(np.abs(axes[0] - axes[1]).max()))
     _set(ob, _IDENTITY)
     return err
 

@@ -8,7 +8,8 @@ import bpy
 import numpy as np
 import pytest
 
-from tests.blender.test_targets import bake, empty, off_path, played, polyline, scene  # noqa: F401
+from addon.blender import anim
+from tests.blender.test_targets import bake, empty, off_path, played, polyline, scene, select  # noqa: F401
 
 RANGE = (1, 100)
 
@@ -238,3 +239,62 @@ def test_tangent_twist_is_refused_naming_it(scene):  # noqa: F811
         bake([car], path, orientation="FOLLOW")
     assert car.animation_data is None
     assert bake([car], path) == {"FINISHED"}  # without orientation the twist does not matter
+
+
+# ------------------------------------------------------------------ refusals worded for what they are
+@pytest.mark.parametrize("how", ["constraint", "ctrl_p_path_constraint"])
+def test_follow_path_to_a_scaled_curve_is_refused_naming_the_constraint_and_the_scale(scene, how):  # noqa: F811
+    bpy.ops.curve.primitive_bezier_curve_add(location=(1, 0, 0), rotation=(0, 0, 0.4))
+    path = bpy.context.object
+    path.scale = (2.0, 2.0, 2.0)
+    ob = cube()
+    ob.location = (4.0, 0.0, 0.0)
+    if how == "constraint":
+        ob.constraints.new("FOLLOW_PATH").target = path
+    else:
+        select([ob, path], path)
+        assert bpy.ops.object.parent_set(type="PATH_CONST") == {"FINISHED"}
+    before = played(scene, ob, (1, 30, 61))
+    with pytest.raises(RuntimeError, match=r"Follow Path constraint \('.+'\) to 'B.zierCurve', which is scaled "
+                                           r"\(2.0, 2.0, 2.0\)"):
+        bake([ob], path)  # before: "plays 4 away ... something else moves it"
+    assert np.abs(played(scene, ob, (1, 30, 61)) - before).max() == 0.0
+
+
+@pytest.mark.parametrize("channel", ["delta_location", "delta_rotation_euler"])
+def test_keyed_delta_transforms_are_refused_saying_so(scene, channel):  # noqa: F811
+    bpy.ops.curve.primitive_bezier_curve_add()
+    path = bpy.context.object
+    ob = cube()
+    ob.keyframe_insert(channel, frame=1)
+    setattr(ob, channel, (0.0, 0.0, 1.5))
+    ob.keyframe_insert(channel, frame=61)
+    with pytest.raises(RuntimeError, match=f"animated delta transforms \\({channel} keyed"):
+        bake([ob], path, orientation="FOLLOW")  # before: "plays turned 85.9 degrees ... something else moves it"
+    assert [fc.data_path for fc in anim.channels(ob)] == [channel] * 3  # nothing written
+
+
+def test_forward_and_up_on_one_axis_must_not_be_parallel(scene):  # noqa: F811
+    bpy.ops.curve.primitive_bezier_curve_add()
+    path = bpy.context.object
+    ob = cube()
+    with pytest.raises(RuntimeError, match=r"forward axis \(Z\) and the up axis \(-Z\) must not be parallel"):
+        bake([ob], path, orientation="FOLLOW", forward_axis="POS_Z", up_axis="NEG_Z")
+
+
+def test_cli_bake_in_a_scene_without_the_objects_says_so(scene, tmp_path, capsys):  # noqa: F811
+    from addon.blender import cli
+
+    bpy.ops.curve.primitive_bezier_curve_add()
+    bpy.context.object.name = "Road"
+    empty("Car")
+    bpy.ops.scene.new(type="EMPTY")
+    bpy.context.scene.name = "Empty"
+    bpy.context.window.scene = bpy.data.scenes["Scene"]
+    src = tmp_path / "in.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(src))
+    out = tmp_path / "out.blend"
+    code = cli.main(["bake", str(src), "--objects", "Car", "--curve", "Road", "--scene", "Empty", "-o", str(out)])
+    err = capsys.readouterr().err
+    assert code == 1 and "not in scene 'Empty'" in err and "'Scene'" in err, err  # before: "plays 2 away"
+    assert not out.exists()
