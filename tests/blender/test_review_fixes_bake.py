@@ -298,3 +298,21 @@ def test_cli_bake_in_a_scene_without_the_objects_says_so(scene, tmp_path, capsys
     err = capsys.readouterr().err
     assert code == 1 and "not in scene 'Empty'" in err and "'Scene'" in err, err  # before: "plays 2 away"
     assert not out.exists()
+
+
+def test_a_train_on_a_cyclic_path_without_loop_starts_together_and_ends_spaced(scene):  # noqa: F811
+    """As the README says: on a cyclic path without Loop every car starts at the first
+    point, and at the end they stand Spacing apart behind the leader, back at that point."""
+    scene.frame_start, scene.frame_end = 1, 100
+    bpy.ops.curve.primitive_bezier_circle_add(radius=2.0)
+    path = bpy.context.object
+    cars = [empty(f"Car{i}", location=(2.0, 0.1 * i, 0.0)) for i in range(3)]
+    assert bake(cars, path, spacing=0.5) == {"FINISHED"}
+    first = np.array(path.matrix_world) @ np.append(np.array(path.data.splines[0].bezier_points[0].co), 1.0)
+    start = np.array([played(scene, c, [1])[0] for c in cars])
+    end = np.array([played(scene, c, [100])[0] for c in cars])
+    assert np.abs(start - first[:3]).max() < 1e-5  # all at the first point
+    d = np.sort(np.linalg.norm(end - first[:3], axis=1))
+    chord = 2 * 2.0 * np.sin(np.array([0.0, 0.5, 1.0]) / (2 * 2.0))  # arcs 0, 0.5, 1 on a radius-2 circle
+    print(f"\nends {d} vs chords {chord}")
+    assert np.abs(d - chord).max() < 2e-3  # the Bezier circle is a circle to ~2.7e-4 of its radius
