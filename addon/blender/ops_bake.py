@@ -21,7 +21,16 @@ from .errors import SplineMotionError
 from .frame_ranges import frame_range, key_frames, scene_fps
 from .ops_common import SplineMotionOperator, check_editable, check_hierarchy, progress, selected_others
 from .sparse import fit_sparse
-from .targets import is_animated, is_static, read_targets, rotation_path
+from .targets import (
+    active_constraints,
+    describe,
+    frame_spans,
+    is_animated,
+    is_static,
+    read_targets,
+    rotation_path,
+    suspects,
+)
 from .write import ChannelKeys, discard, restore, snapshot, validate, write_channels
 
 ARC_TOL = 1e-10  # relative tolerance of the arc-length table
@@ -29,22 +38,44 @@ FD_STEP = 1e-3  # frames: central differences of rotation slopes for sparse keys
 
 
 # ------------------------------------------------------------------- motion
-def _orientation_fn(path, opts, scene):
+def twist_options(path_ob) -> dict:
+    """``core.frames.path_orientation`` options for the path's Twist Method (legacy
+    Curves; Curves objects have none and use Minimum): Minimum is the rotation-minimizing
+    frame, Z-Up keeps the up axis at the curve's own +Z made perpendicular to the
+    tangent (as Blender's Follow Path does); Tangent is refused."""
+    mode = getattr(path_ob.data, "twist_mode", "MINIMUM") if path_ob.type == "CURVE" else "MINIMUM"
+    if mode == "MINIMUM":
+        return {}
+    if mode == "Z_UP":
+        z = np.array(path_ob.matrix_world)[:3, 2]
+        if not np.linalg.norm(z) > 0:
+            raise SplineMotionError(f"'{path_ob.name}' has a zero scale: its Z-Up twist has no up direction")
+        return {"up_mode": "world", "world_up": tuple(z / np.linalg.norm(z))}
+    raise SplineMotionError(
+        f"the Twist Method of '{path_ob.name}' is {mode.title()}, which Bake Along Curve does not follow: set it "
+        "to Minimum or Z-Up (Curve properties > Shape), or bake without orientation")
+
+
+def _orientation_fn(path, opts, scene, path_ob):
     """World orientation (n, 3, 3) at curve parameters along the path, or None."""
     if opts.orientation == "NONE":
         return None
     from ..core import frames as core_frames
 
+    twist = twist_options(path_ob)
+
     forward = properties.AXIS_NAMES[opts.forward_axis]
     up = properties.AXIS_NAMES[opts.up_axis]
     if forward.lstrip("-") == up.lstrip("-"):
-        raise SplineMotionError(f"the forward axis ({forward}) and the up axis ({up}) must differ")
+        raise SplineMotionError(f"the forward axis ({forward}) and the up axis ({up}) must not be parallel: pick "
+                                "an up axis at right angles to the forward one")
     tilt = path.tilt if opts.use_tilt else None
     bank = opts.orientation == "BANK"
     try:
         return core_frames.path_orientation(path.curve, forward=forward, up=up, tilt=tilt,
                                             bank=opts.bank_factor if bank else 0.0, bank_max=opts.bank_max,
-                                            gravity=core_frames.gravity(scene.unit_settings.scale_length))
+                                            gravity=core_frames.gravity(scene.unit_settings.scale_length),
+                                            **twist)
     except ValueError as err:
         raise SplineMotionError(f"cannot orient along {path.source}: {err}") from None
 
@@ -70,7 +101,7 @@ def plan_motion(context, scene, path_ob, opts):
             ease_in=float(opts.ease_in), ease_out=float(opts.ease_out))
     except ValueError as err:
         raise SplineMotionError(str(err)) from None
-    orient = _orientation_fn(path, opts, scene)
+    orient = _orientation_fn(path, opts, scene, path_ob)
     frames_fn = None
     if orient is not None:
         bank = opts.orientation == "BANK"
@@ -135,14 +166,23 @@ def _sparse_keys(target, motion: PathMotion, opts) -> tuple[list[ChannelKeys], l
             return vals[np.searchsorted(grid, t)]
 
         def rot_slopes(t):
+            # central differences inside, second-order one-sided ones within FD_STEP of the
+            # range ends (past them the motion holds: a central difference would halve the slope)
             t = np.asarray(t, dtype=float)
-            both = np.concatenate([t - FD_STEP, t + FD_STEP])
-            lo = np.clip(both, f0 - FD_STEP, f1 + FD_STEP)
-            v = rot_values(lo)
-            return (v[t.size:] - v[: t.size]) / (lo[t.size:] - lo[: t.size])[:, None]
+            h = FD_STEP
+            side = np.where(t - h < f0, 1.0, np.where(t + h > f1, -1.0, 0.0))[:, None]
+            a = np.where(side[:, 0] == 0, t - h, t)
+            b = np.where(side[:, 0] == 0, t + h, t + side[:, 0] * h)
+            c = t + side[:, 0] * 2 * h
+            v = rot_values(np.concatenate([a, b, c]))
+            va, vb, vc = v[: t.size], v[t.size: 2 * t.size], v[2 * t.size:]
+            central = (vb - va) / (2 * h)
+            one_sided = side * (-3 * va + 4 * vb - vc) / (2 * h)
+            return np.where(side == 0, central, one_sided)
 
         err = quaternion_angle_error if channel != "rotation_euler" else euler_angle_error(ob.rotation_mode)
-        rfit, more = fit_sparse(f0, f1, rot_values, rot_slopes, opts.tolerance_rotation, err, what="rotation")
+        rfit, more = fit_sparse(f0, f1, rot_values, rot_slopes, opts.tolerance_rotation, err, what="rotation",
+                                 degrees=True)
         at = target.action_frames(rfit.times)
         keys += [ChannelKeys(channel, i, at, rfit.values[:, i], rfit.slopes[:, i] / scale)
                  for i in range(rfit.values.shape[1])]
@@ -216,6 +256,8 @@ def plan_bake(context, scene, objects, path_ob, opts, report_progress=None) -> P
     for ob in objects:
         check_editable(ob, opts.new_action)
     check_hierarchy(objects, path_ob)
+    for ob in objects:
+        _check_deltas(ob)
     motion, path = plan_motion(context, scene, path_ob, opts)
     notes, warnings = list(motion.notes), _path_warnings(path_ob)
     sparse = opts.key_mode == "SPARSE"
@@ -242,7 +284,8 @@ def plan_bake(context, scene, objects, path_ob, opts, report_progress=None) -> P
                 dense[m.lag] = (m.curve(t), m.orientation(frames, t))
             world, rot = dense[m.lag]
             keys[ob] = _dense_keys(target, world, rot, frames)
-            idx = _check_frames(frames)
+            # where a constraint acts, it may act at any frame: check them all
+            idx = np.arange(len(frames)) if active_constraints(ob) else _check_frames(frames)
             checks[ob] = (frames[idx], world[idx], None if rot is None else rot[idx])
         ranges[ob] = tuple(target.action_frames([m.f0, m.f1]))
         warning = _float32_warning(ob, keys[ob], opts.tolerance_location)
@@ -251,6 +294,25 @@ def plan_bake(context, scene, objects, path_ob, opts, report_progress=None) -> P
         if report_progress is not None:
             report_progress(0.5 + 0.3 * (i + 1) / len(objects))
     return Plan(motion, path.source, keys, ranges, notes, warnings, checks)
+
+
+_DELTAS = ("delta_location", "delta_rotation_euler", "delta_rotation_quaternion", "delta_scale")
+
+
+def _check_deltas(ob) -> None:
+    """Refuse an object whose delta transforms are keyed or driven: the keys are
+    computed around their value at one frame."""
+    ad = ob.animation_data
+    if ad is None:
+        return
+    chans = anim.channels(ob) if ad.action is not None else None
+    paths = [d.data_path for d in ad.drivers] + ([fc.data_path for fc in chans if not fc.mute] if chans else [])
+    found = sorted({p for p in paths if p in _DELTAS})
+    if found:
+        raise SplineMotionError(
+            f"{ob.name} has animated delta transforms ({', '.join(found)} keyed or driven): the bake would put its "
+            "keys around their value at one frame only; delete those keys (Object properties > Transform > Delta "
+            "Transform) or move that motion into the ordinary channels, and bake again")
 
 
 def _followers(motion: PathMotion, objects: list, spacing: float, notes: list) -> dict:
@@ -304,25 +366,32 @@ def _verify(scene, plan: Plan, opts) -> str | None:
     from ..core.quaternion import from_matrix
 
     objects = list(plan.keys)
-    frames = next(iter(plan.checks.values()))[0]
+    frames = np.unique(np.concatenate([plan.checks[ob][0] for ob in objects]))
     pos, rot = _played(scene, objects, frames)
     sparse = opts.key_mode == "SPARSE"
     rtol = 1e-4 + (opts.tolerance_rotation if sparse else 0.0)
     for k, ob in enumerate(objects):
-        _frames, world, quats = plan.checks[ob]
+        at, world, quats = plan.checks[ob]
+        idx = np.searchsorted(frames, at)
         tol = max(1e-5 * plan.motion.length, 8 * float(np.spacing(np.float32(np.abs(world).max()))))
         tol += opts.tolerance_location if sparse else 0.0
-        err = np.linalg.norm(pos[k] - world, axis=1)
-        if err.max() > tol:
-            i = int(err.argmax())
-            return f"{ob.name} plays {err[i]:.3g} away from the path at frame {frames[i]:g} (more than {tol:.3g})"
-        if quats is not None:
-            q = from_matrix(rot[k])
+        err = np.linalg.norm(pos[k, idx] - world, axis=1)
+        miss = err > tol
+        what = f"plays {err.max():.3g} away from the path (more than {tol:.3g})"
+        if quats is not None and not miss.any():
+            q = from_matrix(rot[k, idx])
             angle = 2 * np.arccos(np.clip(np.abs((q * quats).sum(-1)), 0.0, 1.0))
-            if angle.max() > rtol:
-                i = int(angle.argmax())
-                return (f"{ob.name} plays turned {np.degrees(angle[i]):.3g} degrees from the path's orientation at "
-                        f"frame {frames[i]:g}")
+            miss = angle > rtol
+            what = f"is turned up to {np.degrees(angle.max()):.3g} degrees away from the path's orientation"
+        if miss.any():
+            where = frame_spans(at[miss])
+            if active_constraints(ob):
+                cons = describe(suspects(ob), ob)
+                return (f"{ob.name} {what} at {where}: its constraints ({cons}) act on its own motion "
+                        "there; mute them (the eye icon in the "
+                        "Constraints tab) or bake a range where they do not act")
+            return (f"{ob.name} {what} at {where}: something else moves it (drivers, constraints, NLA strips "
+                    "above its action, or modifiers of its F-curves)")
     return None
 
 
@@ -350,8 +419,7 @@ def apply_plan(plan: Plan, opts, scene=None) -> int:
         for snap in reversed(snaps):
             restore(snap)
         raise SplineMotionError(
-            f"after writing the keys, {why}: something else moves it (drivers, constraints, NLA strips above its "
-            "action, or modifiers of its F-curves); nothing was changed"
+            f"after writing the keys, {why}; nothing was changed"
         )
     for snap in snaps:
         discard(snap)
