@@ -134,11 +134,15 @@ def chord_times(pts: np.ndarray, alpha: float, cyclic: bool) -> np.ndarray:
 
 
 class CatmullRom(PiecewiseBezier):
-    """Catmull-Rom spline through points (n, d), alpha in [0, 1].
+    """Catmull-Rom spline through points (n, d), alpha in [0, 1] or keys at given times.
 
-    alpha 0 is uniform, 0.5 centripetal, 1 chordal: key i sits at t_i with
+    alpha 0 is uniform, 0.5 centripetal, 1 chordal (default 0.5): key i sits at t_i with
     t_{i+1} - t_i = |P_{i+1} - P_i|^alpha, t_0 = 0 (the Barry-Goldman form, written
-    as Bezier handles). Open curves interpolate all points; ``ends`` sets the end
+    as Bezier handles). ``times`` instead puts key i at times[i] (frames, say; n
+    strictly increasing values, n+1 for a cyclic curve, the last closing the loop):
+    the Barry-Goldman pyramid with those knots, so the curve passes through point i
+    at times[i]. alpha is a rule for making knots from the points, so giving both
+    ``alpha`` and ``times`` is refused. Open curves interpolate all points; ``ends`` sets the end
     tangents: "natural" (second derivative zero, as the ``splines`` package) or
     "duplicate" (a phantom key repeating the end point, as Blender's Curves).
     Cyclic curves close through the first point, domain [0, t_n].
@@ -149,23 +153,44 @@ class CatmullRom(PiecewiseBezier):
     [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]]
     >>> curve(np.zeros((2, 5))).shape
     (2, 5, 3)
+    >>> keyed = CatmullRom([0.0, 2.0, 3.0, 7.0], times=[1, 10, 12, 30])  # keys at frames
+    >>> keyed([1, 10, 12, 30]).round(12).tolist()
+    [0.0, 2.0, 3.0, 7.0]
+    >>> keyed.domain
+    (1.0, 30.0)
     """
 
-    def __init__(self, points, alpha: float = 0.5, cyclic: bool = False, ends: str = "natural"):
+    def __init__(self, points, alpha: float | None = None, cyclic: bool = False, ends: str = "natural", times=None):
         pts, scalar = as_points(points, "points", min_count=3 if cyclic else 2)
-        times = chord_times(pts, float(alpha), cyclic)
+        if times is None:
+            times = chord_times(pts, 0.5 if alpha is None else float(alpha), cyclic)
+        elif alpha is not None:
+            raise ValueError(
+                "give either alpha (knots made from the point distances) or times (knots given), not both"
+            )
+        else:
+            n_t = pts.shape[0] + 1 if cyclic else pts.shape[0]
+            times = as_increasing(times, "times", n_t)
         zeros = np.zeros(pts.shape[0] if cyclic else pts.shape[0] - 2)
         self.times = times
         super().__init__(times, _tcb_curve(pts, times, zeros, zeros, zeros, cyclic, ends), cyclic=cyclic, scalar=scalar)
 
 
 class KochanekBartels(PiecewiseBezier):
-    """Kochanek-Bartels (TCB) spline through points (n, d) at uniform times 0..n-1.
+    """Kochanek-Bartels (TCB) spline through points (n, d), key i at times[i].
 
     tension, continuity, bias : one number for all keys, or one per key (n values;
-    the end keys' values are unused on open curves). All zero is Catmull-Rom.
-    Open ends are "natural" (second derivative zero); cyclic closes the curve
-    over [0, n].
+    the end keys' values are unused on open curves). All zero is Catmull-Rom
+    (``CatmullRom(points, times=times)``). ``times`` : n strictly increasing key
+    times (frames, say; n+1 for a cyclic curve, the last closing the loop); default
+    0, 1, ..., n-1 (cyclic: 0..n). Open ends are "natural" (second derivative zero).
+
+    >>> tcb = KochanekBartels([0.0, 2.0, 3.0, 7.0], tension=0.5, times=[1, 10, 12, 30])
+    >>> tcb([1, 10, 12, 30]).round(12).tolist()  # through each key at its time
+    [0.0, 2.0, 3.0, 7.0]
+    >>> bool(abs(KochanekBartels([0.0, 2.0, 3.0], times=[0, 1, 3])(2.0)
+    ...          - CatmullRom([0.0, 2.0, 3.0], times=[0, 1, 3])(2.0)) < 1e-15)
+    True
     """
 
     def __init__(self, points, tension=0.0, continuity=0.0, bias=0.0, cyclic: bool = False, times=None):
