@@ -18,6 +18,14 @@ from .arclength import ArcLengthTable
 from .bernstein import bernstein_to_monomial, de_casteljau_split, elevate
 from .validation import as_parameters, check_finite
 
+EXTRAPOLATE = ("raise", "clamp", "extend")
+
+
+def _check_extrapolate(mode: str) -> str:
+    if mode not in EXTRAPOLATE:
+        raise ValueError(f"extrapolate must be one of {EXTRAPOLATE}, got {mode!r}")
+    return mode
+
 
 class PiecewiseBezier:
     """A piecewise Bezier curve in d dimensions, rational when weights differ.
@@ -29,9 +37,30 @@ class PiecewiseBezier:
     weights : optional (m, p+1) positive weights; None (or all equal) is polynomial.
     cyclic : the curve is closed; parameters wrap modulo the domain length.
     scalar : the curve is a scalar channel (d == 1) built from 1-D input.
+    extrapolate : what an open curve does at t outside its domain (a relative excess
+        of 1e-12 always counts as the end): "raise" (``ValueError``, the default),
+        "clamp" (the end point; derivatives zero outside) or "extend" (the end
+        segments' polynomials, or rational functions, continued). Cyclic curves wrap.
+        Every curve type has the attribute ``extrapolate`` (settable) and takes
+        ``extrapolate=`` on each call to override it.
+
+    >>> line = PiecewiseBezier([0.0, 1.0], [[[0.0, 0.0], [1.0, 2.0]]])  # one linear segment
+    >>> line.extrapolate = "extend"
+    >>> line([-1.0, 2.0]).tolist()
+    [[-1.0, -2.0], [2.0, 4.0]]
+    >>> line(2.0, extrapolate="clamp").tolist()
+    [1.0, 2.0]
     """
 
-    def __init__(self, breakpoints, control_points, weights=None, cyclic: bool = False, scalar: bool = False):
+    def __init__(
+        self,
+        breakpoints,
+        control_points,
+        weights=None,
+        cyclic: bool = False,
+        scalar: bool = False,
+        extrapolate: str = "raise",
+    ):
         breaks = np.array(breakpoints, dtype=float)
         ctrl = np.array(control_points, dtype=float)
         if ctrl.ndim != 3:
@@ -68,6 +97,7 @@ class PiecewiseBezier:
         self._weights = w
         self.cyclic = bool(cyclic)
         self.scalar = bool(scalar) and d == 1
+        self.extrapolate = extrapolate
         self._inv_h = 1.0 / np.diff(breaks)
         homog = ctrl if w is None else np.concatenate([ctrl * w[..., None], w[..., None]], axis=-1)
         self._homog = homog
@@ -76,6 +106,15 @@ class PiecewiseBezier:
         self._coef = {0: [np.ascontiguousarray(c) for c in mono[::-1]]}
 
     # ----------------------------------------------------------------- access
+    @property
+    def extrapolate(self) -> str:
+        """"raise", "clamp" or "extend": the open curve's rule outside its domain."""
+        return self._extrapolate
+
+    @extrapolate.setter
+    def extrapolate(self, mode: str) -> None:
+        self._extrapolate = _check_extrapolate(mode)
+
     @property
     def breakpoints(self) -> np.ndarray:
         """Breakpoints (m+1,): segment i covers [breakpoints[i], breakpoints[i+1]]."""
@@ -120,28 +159,42 @@ class PiecewiseBezier:
         )
 
     # ----------------------------------------------------------------- lookup
-    def segment_index(self, t) -> tuple[np.ndarray, np.ndarray]:
-        """Segment index (int array) and local parameter u in [0, 1] for each t.
+    def segment_index(self, t, extrapolate: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Segment index (int array) and local parameter u for each t.
 
-        Open curves accept t in the domain (a relative excess of 1e-12 is clamped);
-        beyond that ``ValueError``. Cyclic curves wrap t modulo the domain length.
+        u lies in [0, 1], except with extrapolate="extend" outside the domain (then the
+        end segment with u < 0 or u > 1). See the class for ``extrapolate`` (default:
+        the curve's own). Cyclic curves wrap t modulo the domain length.
         """
+        seg, u, _ = self._locate(t, extrapolate)
+        return seg, u
+
+    def _locate(self, t, extrapolate: str | None) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Segment, local u and (clamp only) the mask of t beyond the domain, else None."""
+        mode = self._extrapolate if extrapolate is None else _check_extrapolate(extrapolate)
         t = as_parameters(t)
         a, b = self._breaks[0], self._breaks[-1]
+        outside = None
+        raw = None
         if self.cyclic:
             t = a + np.mod(t - a, b - a)
         else:
             slack = 1e-12 * max(b - a, abs(a), abs(b))
-            if t.size and (t.min() < a - slack or t.max() > b + slack):
-                raise ValueError(
-                    f"t must lie in the domain [{a}, {b}] of this open curve; got values in "
-                    f"[{t.min()}, {t.max()}]"
-                )
+            if mode == "raise":
+                if t.size and (t.min() < a - slack or t.max() > b + slack):
+                    raise ValueError(
+                        f"t must lie in the domain [{a}, {b}] of this open curve; got values in "
+                        f"[{t.min()}, {t.max()}] (extrapolate='clamp' or 'extend' allows that)"
+                    )
+            elif mode == "clamp":
+                outside = (t < a - slack) | (t > b + slack)
+            else:
+                raw = np.where((t < a - slack) | (t > b + slack), t, np.clip(t, a, b))
             t = np.clip(t, a, b)
         seg = np.searchsorted(self._breaks, t, side="right") - 1
         seg = np.clip(seg, 0, self.n_segments - 1)
-        u = (t - self._breaks[seg]) * self._inv_h[seg]
-        return seg, u
+        u = ((t if raw is None else raw) - self._breaks[seg]) * self._inv_h[seg]
+        return seg, u, outside
 
     # ------------------------------------------------------------- evaluation
     def _coefficients(self, order: int) -> list[np.ndarray]:
@@ -163,13 +216,18 @@ class PiecewiseBezier:
             out = out * (self._inv_h[seg] ** order)[..., None]
         return out
 
-    def __call__(self, t) -> np.ndarray:
-        """Points on the curve, shape t.shape + (d,); t.shape for a scalar channel."""
-        return self._shaped(self.evaluate(t))
+    def __call__(self, t, extrapolate: str | None = None) -> np.ndarray:
+        """Points on the curve, shape t.shape + (d,); t.shape for a scalar channel.
 
-    def evaluate(self, t) -> np.ndarray:
+        Outside the domain of an open curve: ``extrapolate`` "raise" (``ValueError``),
+        "clamp" (the end point) or "extend" (the end segment continued); None takes
+        the curve's ``extrapolate`` attribute (default "raise").
+        """
+        return self._shaped(self.evaluate(t, extrapolate))
+
+    def evaluate(self, t, extrapolate: str | None = None) -> np.ndarray:
         """Points on the curve, shape t.shape + (d,) always (a scalar channel keeps d = 1)."""
-        seg, u = self.segment_index(t)
+        seg, u, _ = self._locate(t, extrapolate)
         h = self._homogeneous(seg, u, 0)
         if self._weights is None:
             return h
@@ -179,21 +237,29 @@ class PiecewiseBezier:
         """The public shape: the trailing (1,) dropped for a scalar channel."""
         return values[..., 0] if self.scalar else values
 
-    def derivative(self, t, order: int = 1) -> np.ndarray:
+    def derivative(self, t, order: int = 1, extrapolate: str | None = None) -> np.ndarray:
         """order-th derivative with respect to t, shape t.shape + (d,) (t.shape for a
         scalar channel).
 
         Polynomial curves give zeros above their degree; rational curves use the
         Leibniz rule on the homogeneous numerator. order 0 is the point itself.
+        ``extrapolate`` as in ``__call__``: "clamp" gives zero derivatives outside the
+        domain, "extend" the end segment's.
         """
-        return self._shaped(self.evaluate_derivative(t, order))
+        return self._shaped(self.evaluate_derivative(t, order, extrapolate))
 
-    def evaluate_derivative(self, t, order: int = 1) -> np.ndarray:
+    def evaluate_derivative(self, t, order: int = 1, extrapolate: str | None = None) -> np.ndarray:
         """``derivative`` with the shape t.shape + (d,) always."""
         if int(order) != order or order < 0:
             raise ValueError(f"order must be a non-negative integer, got {order}")
         order = int(order)
-        seg, u = self.segment_index(t)
+        seg, u, outside = self._locate(t, extrapolate)
+        out = self._derivative_at(seg, u, order)
+        if outside is not None and order > 0 and outside.any():
+            out[outside] = 0.0
+        return out
+
+    def _derivative_at(self, seg: np.ndarray, u: np.ndarray, order: int) -> np.ndarray:
         if self._weights is None:
             return self._homogeneous(seg, u, order)
         derivs = [self._homogeneous(seg, u, k) for k in range(order + 1)]
@@ -210,8 +276,8 @@ class PiecewiseBezier:
         """curve(t) and curve.derivative(t), each t.shape + (d,), from one segment lookup
         (polynomial curves: one Horner pass carries the derivative along)."""
         if self._weights is not None:
-            return self(t), self.derivative(t)
-        seg, u = self.segment_index(t)
+            return self.evaluate(t), self.evaluate_derivative(t)
+        seg, u, outside = self._locate(t, None)
         coef = self._coefficients(0)
         uu = u[..., None]
         p = np.take(coef[0], seg, axis=0)
@@ -222,6 +288,8 @@ class PiecewiseBezier:
             p *= uu
             p += np.take(c, seg, axis=0)
         d *= np.take(self._inv_h, seg)[..., None]
+        if outside is not None and outside.any():
+            d[outside] = 0.0
         return p, d
 
     def speed(self, t) -> np.ndarray:
@@ -246,7 +314,12 @@ class PiecewiseBezier:
     # ------------------------------------------------------------- operations
     def _with(self, breaks, ctrl, weights, cyclic=None) -> PiecewiseBezier:
         return PiecewiseBezier(
-            breaks, ctrl, weights, cyclic=self.cyclic if cyclic is None else cyclic, scalar=self.scalar
+            breaks,
+            ctrl,
+            weights,
+            cyclic=self.cyclic if cyclic is None else cyclic,
+            scalar=self.scalar,
+            extrapolate=self._extrapolate,
         )
 
     def _homog_weights(self) -> np.ndarray:
