@@ -837,6 +837,12 @@ class ArcLengthCurve:
         self.cyclic = self.table.cyclic
         self.domain = (0.0, self.length)
 
+    def __repr__(self) -> str:
+        return (
+            f"<ArcLengthCurve: length {self.length:.12g}{', cyclic' if self.cyclic else ''}, "
+            f"tol {self.table.tol:g}, of {self.curve!r}>"
+        )
+
     @property
     def breakpoints(self) -> np.ndarray:
         """Distances of the underlying curve's breakpoints."""

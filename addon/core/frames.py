@@ -269,6 +269,13 @@ class PathFrames:
                 n_end, n0, t0 = end[:, 1], start[:, 1], start[:, 0]
                 self.twist_correction = float(np.arctan2(np.dot(np.cross(n_end, n0), t0), np.dot(n_end, n0)))
 
+    def __repr__(self) -> str:
+        return (
+            f"<PathFrames: {self.grid.size} grid samples, up {self.up.round(6).tolist()}"
+            f"{', cyclic' if self.cyclic else ''}, twist correction {self.twist_correction:.6g} rad, "
+            f"of {self.curve!r}>"
+        )
+
     def _points(self, t: np.ndarray) -> np.ndarray:
         return np.asarray(self.curve(t), dtype=float)
 
@@ -402,6 +409,12 @@ class PathOrientation:
             self.bank_smoothing = sigma
             raw = self._lateral_curvature(g, self._base(g))
             self._lateral = _gaussian_smooth(raw, s, sigma, self.frames.cyclic)
+
+    def __repr__(self) -> str:
+        return (
+            f"<PathOrientation: up_mode {self.up_mode!r}, bank {self.bank:.6g} (max {self.bank_max:.6g} rad), "
+            f"{'tilt, ' if self.tilt is not None else ''}along {self.frames.curve!r}>"
+        )
 
     def _base(self, t: np.ndarray) -> np.ndarray:
         """Frame quaternions before roll: minimal, or world-up (minimal where vertical)."""

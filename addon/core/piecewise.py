@@ -158,6 +158,23 @@ class PiecewiseBezier:
             f"dim {self.dim}, domain {self.domain}{', cyclic' if self.cyclic else ''}>"
         )
 
+    def __eq__(self, other) -> bool:
+        """Equal in value: the same breakpoints, control points, weights, cyclic, scalar
+        and extrapolate (whatever the subclass that built them)."""
+        if not isinstance(other, PiecewiseBezier):
+            return NotImplemented
+        if (self.cyclic, self.scalar, self._extrapolate) != (other.cyclic, other.scalar, other._extrapolate):
+            return False
+        if (self._weights is None) != (other._weights is None):
+            return False
+        return (
+            np.array_equal(self._breaks, other._breaks)
+            and np.array_equal(self._ctrl, other._ctrl)
+            and (self._weights is None or np.array_equal(self._weights, other._weights))
+        )
+
+    __hash__ = None  # mutable (extrapolate) and compared by value
+
     # ----------------------------------------------------------------- lookup
     def segment_index(self, t, extrapolate: str | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Segment index (int array) and local parameter u for each t.
