@@ -16,7 +16,7 @@ import numpy as np
 
 from .arclength import ArcLengthTable
 from .bernstein import bernstein_to_monomial, de_casteljau_split, elevate
-from .validation import as_parameters, check_finite
+from .validation import as_increasing, as_parameters, check_finite
 
 EXTRAPOLATE = ("raise", "clamp", "extend")
 
@@ -25,6 +25,39 @@ def _check_extrapolate(mode: str) -> str:
     if mode not in EXTRAPOLATE:
         raise ValueError(f"extrapolate must be one of {EXTRAPOLATE}, got {mode!r}")
     return mode
+
+
+def _bernstein(p: int, u: np.ndarray) -> np.ndarray:
+    """Bernstein basis of degree p at u, shape u.shape + (p+1,)."""
+    k = np.arange(p + 1)
+    c = np.array([comb(p, int(i)) for i in k], dtype=float)
+    uu = np.asarray(u, dtype=float)[..., None]
+    return c * uu**k * (1.0 - uu) ** (p - k)
+
+
+def _pchip_local_handles(s: np.ndarray, t: np.ndarray, cyclic: bool) -> np.ndarray:
+    """Per segment, the Bezier coefficients (m, 4) of the old local parameter u as a cubic
+    in the new local v: the PCHIP map s -> t (scipy's slopes; periodic if cyclic)."""
+    h = np.diff(s)
+    delta = np.diff(t) / h  # all > 0
+    m = h.size
+    d = np.empty(m + 1)
+    if m == 1:
+        d[:] = delta[0]
+    else:
+        w1 = 2 * h[1:] + h[:-1]
+        w2 = h[1:] + 2 * h[:-1]
+        d[1:-1] = (w1 + w2) / (w1 / delta[:-1] + w2 / delta[1:])
+        if cyclic:
+            w1, w2 = 2 * h[0] + h[-1], h[0] + 2 * h[-1]
+            d[0] = d[-1] = (w1 + w2) / (w1 / delta[-1] + w2 / delta[0])
+        else:
+            d[0] = max(((2 * h[0] + h[1]) * delta[0] - h[0] * delta[1]) / (h[0] + h[1]), 0.0)
+            d[-1] = max(((2 * h[-1] + h[-2]) * delta[-1] - h[-1] * delta[-2]) / (h[-1] + h[-2]), 0.0)
+    # du/dv at the segment's ends: dt/ds * (s span) / (t span)
+    g0 = d[:-1] / delta
+    g1 = d[1:] / delta
+    return np.stack([np.zeros(m), g0 / 3.0, 1.0 - g1 / 3.0, np.ones(m)], axis=1)
 
 
 class PiecewiseBezier:
@@ -403,9 +436,41 @@ class PiecewiseBezier:
         w = None if self._weights is None else self._weights[::-1, ::-1]
         return self._with(a + b - self._breaks[::-1], self._ctrl[::-1, ::-1], w)
 
-    def reparameterized(self, breakpoints) -> PiecewiseBezier:
-        """The same segments over new breakpoints (m+1,): same shape, new timing."""
-        return self._with(breakpoints, self._ctrl, self._weights)
+    def reparameterized(self, breakpoints, smooth: bool = False) -> PiecewiseBezier:
+        """The same path over new breakpoints (m+1,): breakpoint i moves to breakpoints[i].
+
+        smooth=False maps time linearly on each segment (same segments, same degree), so
+        the velocity jumps at joints where the span ratios change. smooth=True maps it
+        by a C1 monotone cubic (PCHIP, as scipy's ``PchipInterpolator``, of the new
+        breakpoints to the old; periodic for a cyclic curve), so a C1 curve stays C1;
+        exact, each segment composed with that cubic: the degree triples.
+
+        >>> curve = PiecewiseBezier([0.0, 1.0, 2.0], [[[0.0], [1.0]], [[1.0], [3.0]]])  # a polyline
+        >>> smooth = curve.reparameterized([0.0, 1.0, 4.0], smooth=True)
+        >>> smooth([0.0, 1.0, 4.0]).round(12).tolist()  # breakpoints land where asked
+        [[0.0], [1.0], [3.0]]
+        >>> smooth.degree
+        3
+        """
+        if not smooth:
+            return self._with(breakpoints, self._ctrl, self._weights)
+        new = as_increasing(breakpoints, "breakpoints", self.n_segments + 1)
+        g = _pchip_local_handles(new, self._breaks, self.cyclic)  # (m, 4) Bezier of u_old(v)
+        p = self.degree
+        n = 3 * p
+        # interior Chebyshev nodes; the end control points are the old ones exactly
+        v = 0.5 - 0.5 * np.cos(np.pi * np.arange(1, n) / n)
+        bv = _bernstein(n, v)  # (n-1, n+1)
+        u = np.einsum("mk,jk->mj", g, _bernstein(3, v))  # u_old at the nodes, (m, n-1)
+        bu = _bernstein(p, u)  # (m, n-1, p+1)
+        homog = np.concatenate([self._ctrl * self._homog_weights()[..., None], self._homog_weights()[..., None]], -1)
+        vals = np.einsum("mjk,mkd->mjd", bu, homog)
+        first, last = homog[:, 0], homog[:, -1]
+        rhs = vals - bv[None, :, :1] * first[:, None] - bv[None, :, -1:] * last[:, None]
+        inner = np.einsum("ij,mjd->mid", np.linalg.inv(bv[:, 1:-1]), rhs)
+        out = np.concatenate([first[:, None], inner, last[:, None]], axis=1)
+        w = out[..., -1]
+        return self._with(new, out[..., :-1] / w[..., None], w if self.is_rational else None)
 
     def elevated(self, degree: int) -> PiecewiseBezier:
         """The same curve with every segment raised to ``degree`` (exact)."""
