@@ -16,7 +16,48 @@ import numpy as np
 
 from .arclength import ArcLengthTable
 from .bernstein import bernstein_to_monomial, de_casteljau_split, elevate
-from .validation import as_parameters, check_finite
+from .validation import as_increasing, as_parameters, check_finite
+
+EXTRAPOLATE = ("raise", "clamp", "extend")
+
+
+def _check_extrapolate(mode: str) -> str:
+    if mode not in EXTRAPOLATE:
+        raise ValueError(f"extrapolate must be one of {EXTRAPOLATE}, got {mode!r}")
+    return mode
+
+
+def _bernstein(p: int, u: np.ndarray) -> np.ndarray:
+    """Bernstein basis of degree p at u, shape u.shape + (p+1,)."""
+    k = np.arange(p + 1)
+    c = np.array([comb(p, int(i)) for i in k], dtype=float)
+    uu = np.asarray(u, dtype=float)[..., None]
+    return c * uu**k * (1.0 - uu) ** (p - k)
+
+
+def _pchip_local_handles(s: np.ndarray, t: np.ndarray, cyclic: bool) -> np.ndarray:
+    """Per segment, the Bezier coefficients (m, 4) of the old local parameter u as a cubic
+    in the new local v: the PCHIP map s -> t (scipy's slopes; periodic if cyclic)."""
+    h = np.diff(s)
+    delta = np.diff(t) / h  # all > 0
+    m = h.size
+    d = np.empty(m + 1)
+    if m == 1:
+        d[:] = delta[0]
+    else:
+        w1 = 2 * h[1:] + h[:-1]
+        w2 = h[1:] + 2 * h[:-1]
+        d[1:-1] = (w1 + w2) / (w1 / delta[:-1] + w2 / delta[1:])
+        if cyclic:
+            w1, w2 = 2 * h[0] + h[-1], h[0] + 2 * h[-1]
+            d[0] = d[-1] = (w1 + w2) / (w1 / delta[-1] + w2 / delta[0])
+        else:
+            d[0] = max(((2 * h[0] + h[1]) * delta[0] - h[0] * delta[1]) / (h[0] + h[1]), 0.0)
+            d[-1] = max(((2 * h[-1] + h[-2]) * delta[-1] - h[-1] * delta[-2]) / (h[-1] + h[-2]), 0.0)
+    # du/dv at the segment's ends: dt/ds * (s span) / (t span)
+    g0 = d[:-1] / delta
+    g1 = d[1:] / delta
+    return np.stack([np.zeros(m), g0 / 3.0, 1.0 - g1 / 3.0, np.ones(m)], axis=1)
 
 
 class PiecewiseBezier:
@@ -29,9 +70,30 @@ class PiecewiseBezier:
     weights : optional (m, p+1) positive weights; None (or all equal) is polynomial.
     cyclic : the curve is closed; parameters wrap modulo the domain length.
     scalar : the curve is a scalar channel (d == 1) built from 1-D input.
+    extrapolate : what an open curve does at t outside its domain (a relative excess
+        of 1e-12 always counts as the end): "raise" (``ValueError``, the default),
+        "clamp" (the end point; derivatives zero outside) or "extend" (the end
+        segments' polynomials, or rational functions, continued). Cyclic curves wrap.
+        Every curve type has the attribute ``extrapolate`` (settable) and takes
+        ``extrapolate=`` on each call to override it.
+
+    >>> line = PiecewiseBezier([0.0, 1.0], [[[0.0, 0.0], [1.0, 2.0]]])  # one linear segment
+    >>> line.extrapolate = "extend"
+    >>> line([-1.0, 2.0]).tolist()
+    [[-1.0, -2.0], [2.0, 4.0]]
+    >>> line(2.0, extrapolate="clamp").tolist()
+    [1.0, 2.0]
     """
 
-    def __init__(self, breakpoints, control_points, weights=None, cyclic: bool = False, scalar: bool = False):
+    def __init__(
+        self,
+        breakpoints,
+        control_points,
+        weights=None,
+        cyclic: bool = False,
+        scalar: bool = False,
+        extrapolate: str = "raise",
+    ):
         breaks = np.array(breakpoints, dtype=float)
         ctrl = np.array(control_points, dtype=float)
         if ctrl.ndim != 3:
@@ -68,6 +130,7 @@ class PiecewiseBezier:
         self._weights = w
         self.cyclic = bool(cyclic)
         self.scalar = bool(scalar) and d == 1
+        self.extrapolate = extrapolate
         self._inv_h = 1.0 / np.diff(breaks)
         homog = ctrl if w is None else np.concatenate([ctrl * w[..., None], w[..., None]], axis=-1)
         self._homog = homog
@@ -76,6 +139,15 @@ class PiecewiseBezier:
         self._coef = {0: [np.ascontiguousarray(c) for c in mono[::-1]]}
 
     # ----------------------------------------------------------------- access
+    @property
+    def extrapolate(self) -> str:
+        """"raise", "clamp" or "extend": the open curve's rule outside its domain."""
+        return self._extrapolate
+
+    @extrapolate.setter
+    def extrapolate(self, mode: str) -> None:
+        self._extrapolate = _check_extrapolate(mode)
+
     @property
     def breakpoints(self) -> np.ndarray:
         """Breakpoints (m+1,): segment i covers [breakpoints[i], breakpoints[i+1]]."""
@@ -119,29 +191,60 @@ class PiecewiseBezier:
             f"dim {self.dim}, domain {self.domain}{', cyclic' if self.cyclic else ''}>"
         )
 
-    # ----------------------------------------------------------------- lookup
-    def segment_index(self, t) -> tuple[np.ndarray, np.ndarray]:
-        """Segment index (int array) and local parameter u in [0, 1] for each t.
+    def __eq__(self, other) -> bool:
+        """Equal in value: the same breakpoints, control points, weights, cyclic, scalar
+        and extrapolate (whatever the subclass that built them)."""
+        if not isinstance(other, PiecewiseBezier):
+            return NotImplemented
+        if (self.cyclic, self.scalar, self._extrapolate) != (other.cyclic, other.scalar, other._extrapolate):
+            return False
+        if (self._weights is None) != (other._weights is None):
+            return False
+        return (
+            np.array_equal(self._breaks, other._breaks)
+            and np.array_equal(self._ctrl, other._ctrl)
+            and (self._weights is None or np.array_equal(self._weights, other._weights))
+        )
 
-        Open curves accept t in the domain (a relative excess of 1e-12 is clamped);
-        beyond that ``ValueError``. Cyclic curves wrap t modulo the domain length.
+    __hash__ = None  # mutable (extrapolate) and compared by value
+
+    # ----------------------------------------------------------------- lookup
+    def segment_index(self, t, extrapolate: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Segment index (int array) and local parameter u for each t.
+
+        u lies in [0, 1], except with extrapolate="extend" outside the domain (then the
+        end segment with u < 0 or u > 1). See the class for ``extrapolate`` (default:
+        the curve's own). Cyclic curves wrap t modulo the domain length.
         """
+        seg, u, _ = self._locate(t, extrapolate)
+        return seg, u
+
+    def _locate(self, t, extrapolate: str | None) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Segment, local u and (clamp only) the mask of t beyond the domain, else None."""
+        mode = self._extrapolate if extrapolate is None else _check_extrapolate(extrapolate)
         t = as_parameters(t)
         a, b = self._breaks[0], self._breaks[-1]
+        outside = None
+        raw = None
         if self.cyclic:
             t = a + np.mod(t - a, b - a)
         else:
             slack = 1e-12 * max(b - a, abs(a), abs(b))
-            if t.size and (t.min() < a - slack or t.max() > b + slack):
-                raise ValueError(
-                    f"t must lie in the domain [{a}, {b}] of this open curve; got values in "
-                    f"[{t.min()}, {t.max()}]"
-                )
+            if mode == "raise":
+                if t.size and (t.min() < a - slack or t.max() > b + slack):
+                    raise ValueError(
+                        f"t must lie in the domain [{a}, {b}] of this open curve; got values in "
+                        f"[{t.min()}, {t.max()}] (extrapolate='clamp' or 'extend' allows that)"
+                    )
+            elif mode == "clamp":
+                outside = (t < a - slack) | (t > b + slack)
+            else:
+                raw = np.where((t < a - slack) | (t > b + slack), t, np.clip(t, a, b))
             t = np.clip(t, a, b)
         seg = np.searchsorted(self._breaks, t, side="right") - 1
         seg = np.clip(seg, 0, self.n_segments - 1)
-        u = (t - self._breaks[seg]) * self._inv_h[seg]
-        return seg, u
+        u = ((t if raw is None else raw) - self._breaks[seg]) * self._inv_h[seg]
+        return seg, u, outside
 
     # ------------------------------------------------------------- evaluation
     def _coefficients(self, order: int) -> list[np.ndarray]:
@@ -163,13 +266,18 @@ class PiecewiseBezier:
             out = out * (self._inv_h[seg] ** order)[..., None]
         return out
 
-    def __call__(self, t) -> np.ndarray:
-        """Points on the curve, shape t.shape + (d,); t.shape for a scalar channel."""
-        return self._shaped(self.evaluate(t))
+    def __call__(self, t, extrapolate: str | None = None) -> np.ndarray:
+        """Points on the curve, shape t.shape + (d,); t.shape for a scalar channel.
 
-    def evaluate(self, t) -> np.ndarray:
+        Outside the domain of an open curve: ``extrapolate`` "raise" (``ValueError``),
+        "clamp" (the end point) or "extend" (the end segment continued); None takes
+        the curve's ``extrapolate`` attribute (default "raise").
+        """
+        return self._shaped(self.evaluate(t, extrapolate))
+
+    def evaluate(self, t, extrapolate: str | None = None) -> np.ndarray:
         """Points on the curve, shape t.shape + (d,) always (a scalar channel keeps d = 1)."""
-        seg, u = self.segment_index(t)
+        seg, u, _ = self._locate(t, extrapolate)
         h = self._homogeneous(seg, u, 0)
         if self._weights is None:
             return h
@@ -179,21 +287,29 @@ class PiecewiseBezier:
         """The public shape: the trailing (1,) dropped for a scalar channel."""
         return values[..., 0] if self.scalar else values
 
-    def derivative(self, t, order: int = 1) -> np.ndarray:
+    def derivative(self, t, order: int = 1, extrapolate: str | None = None) -> np.ndarray:
         """order-th derivative with respect to t, shape t.shape + (d,) (t.shape for a
         scalar channel).
 
         Polynomial curves give zeros above their degree; rational curves use the
         Leibniz rule on the homogeneous numerator. order 0 is the point itself.
+        ``extrapolate`` as in ``__call__``: "clamp" gives zero derivatives outside the
+        domain, "extend" the end segment's.
         """
-        return self._shaped(self.evaluate_derivative(t, order))
+        return self._shaped(self.evaluate_derivative(t, order, extrapolate))
 
-    def evaluate_derivative(self, t, order: int = 1) -> np.ndarray:
+    def evaluate_derivative(self, t, order: int = 1, extrapolate: str | None = None) -> np.ndarray:
         """``derivative`` with the shape t.shape + (d,) always."""
         if int(order) != order or order < 0:
             raise ValueError(f"order must be a non-negative integer, got {order}")
         order = int(order)
-        seg, u = self.segment_index(t)
+        seg, u, outside = self._locate(t, extrapolate)
+        out = self._derivative_at(seg, u, order)
+        if outside is not None and order > 0 and outside.any():
+            out[outside] = 0.0
+        return out
+
+    def _derivative_at(self, seg: np.ndarray, u: np.ndarray, order: int) -> np.ndarray:
         if self._weights is None:
             return self._homogeneous(seg, u, order)
         derivs = [self._homogeneous(seg, u, k) for k in range(order + 1)]
@@ -210,8 +326,8 @@ class PiecewiseBezier:
         """curve(t) and curve.derivative(t), each t.shape + (d,), from one segment lookup
         (polynomial curves: one Horner pass carries the derivative along)."""
         if self._weights is not None:
-            return self(t), self.derivative(t)
-        seg, u = self.segment_index(t)
+            return self.evaluate(t), self.evaluate_derivative(t)
+        seg, u, outside = self._locate(t, None)
         coef = self._coefficients(0)
         uu = u[..., None]
         p = np.take(coef[0], seg, axis=0)
@@ -222,6 +338,8 @@ class PiecewiseBezier:
             p *= uu
             p += np.take(c, seg, axis=0)
         d *= np.take(self._inv_h, seg)[..., None]
+        if outside is not None and outside.any():
+            d[outside] = 0.0
         return p, d
 
     def speed(self, t) -> np.ndarray:
@@ -246,7 +364,12 @@ class PiecewiseBezier:
     # ------------------------------------------------------------- operations
     def _with(self, breaks, ctrl, weights, cyclic=None) -> PiecewiseBezier:
         return PiecewiseBezier(
-            breaks, ctrl, weights, cyclic=self.cyclic if cyclic is None else cyclic, scalar=self.scalar
+            breaks,
+            ctrl,
+            weights,
+            cyclic=self.cyclic if cyclic is None else cyclic,
+            scalar=self.scalar,
+            extrapolate=self._extrapolate,
         )
 
     def _homog_weights(self) -> np.ndarray:
@@ -313,9 +436,41 @@ class PiecewiseBezier:
         w = None if self._weights is None else self._weights[::-1, ::-1]
         return self._with(a + b - self._breaks[::-1], self._ctrl[::-1, ::-1], w)
 
-    def reparameterized(self, breakpoints) -> PiecewiseBezier:
-        """The same segments over new breakpoints (m+1,): same shape, new timing."""
-        return self._with(breakpoints, self._ctrl, self._weights)
+    def reparameterized(self, breakpoints, smooth: bool = False) -> PiecewiseBezier:
+        """The same path over new breakpoints (m+1,): breakpoint i moves to breakpoints[i].
+
+        smooth=False maps time linearly on each segment (same segments, same degree), so
+        the velocity jumps at joints where the span ratios change. smooth=True maps it
+        by a C1 monotone cubic (PCHIP, as scipy's ``PchipInterpolator``, of the new
+        breakpoints to the old; periodic for a cyclic curve), so a C1 curve stays C1;
+        exact, each segment composed with that cubic: the degree triples.
+
+        >>> curve = PiecewiseBezier([0.0, 1.0, 2.0], [[[0.0], [1.0]], [[1.0], [3.0]]])  # a polyline
+        >>> smooth = curve.reparameterized([0.0, 1.0, 4.0], smooth=True)
+        >>> smooth([0.0, 1.0, 4.0]).round(12).tolist()  # breakpoints land where asked
+        [[0.0], [1.0], [3.0]]
+        >>> smooth.degree
+        3
+        """
+        if not smooth:
+            return self._with(breakpoints, self._ctrl, self._weights)
+        new = as_increasing(breakpoints, "breakpoints", self.n_segments + 1)
+        g = _pchip_local_handles(new, self._breaks, self.cyclic)  # (m, 4) Bezier of u_old(v)
+        p = self.degree
+        n = 3 * p
+        # interior Chebyshev nodes; the end control points are the old ones exactly
+        v = 0.5 - 0.5 * np.cos(np.pi * np.arange(1, n) / n)
+        bv = _bernstein(n, v)  # (n-1, n+1)
+        u = np.einsum("mk,jk->mj", g, _bernstein(3, v))  # u_old at the nodes, (m, n-1)
+        bu = _bernstein(p, u)  # (m, n-1, p+1)
+        homog = np.concatenate([self._ctrl * self._homog_weights()[..., None], self._homog_weights()[..., None]], -1)
+        vals = np.einsum("mjk,mkd->mjd", bu, homog)
+        first, last = homog[:, 0], homog[:, -1]
+        rhs = vals - bv[None, :, :1] * first[:, None] - bv[None, :, -1:] * last[:, None]
+        inner = np.einsum("ij,mjd->mid", np.linalg.inv(bv[:, 1:-1]), rhs)
+        out = np.concatenate([first[:, None], inner, last[:, None]], axis=1)
+        w = out[..., -1]
+        return self._with(new, out[..., :-1] / w[..., None], w if self.is_rational else None)
 
     def elevated(self, degree: int) -> PiecewiseBezier:
         """The same curve with every segment raised to ``degree`` (exact)."""
