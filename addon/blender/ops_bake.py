@@ -173,6 +173,7 @@ class Plan:
     notes: list
     warnings: list = field(default_factory=list)
     checks: dict = field(default_factory=dict)  # ob -> (frames (k,), world (k, 3), rotations (k, 4) or None)
+    lags: dict = field(default_factory=dict)  # ob -> how far behind the leader along the path (path units)
 
 
 def _shape_animated(data) -> bool:
@@ -249,7 +250,8 @@ def plan_bake(context, scene, objects, path_ob, opts, report_progress=None) -> P
             warnings.append(warning)
         if report_progress is not None:
             report_progress(0.5 + 0.3 * (i + 1) / len(objects))
-    return Plan(motion, path.source, keys, ranges, notes, warnings, checks)
+    lags = {ob: motions[ob].lag for ob in objects}
+    return Plan(motion, path.source, keys, ranges, notes, warnings, checks, lags)
 
 
 def _followers(motion: PathMotion, objects: list, spacing: float, notes: list) -> dict:
@@ -262,14 +264,19 @@ def _followers(motion: PathMotion, objects: list, spacing: float, notes: list) -
         return {ob: motion for ob in objects}
     from ..core.projection import nearest_parameters
 
-    now = np.array([np.array(ob.matrix_world.translation) for ob in objects])
-    along = motion.along(motion.table.s(nearest_parameters(motion.curve, now)))
-    order = sorted(range(len(objects)), key=lambda k: (-along[k], objects[k].name))
-    if (len(objects) - 1) * spacing >= motion.length and motion.wrap:
+    slots = recipes.rebake_slots()  # an update: every object keeps its slot of the original bake
+    if slots is None or any(ob.name not in slots for ob in objects):
+        now = np.array([np.array(ob.matrix_world.translation) for ob in objects])
+        along = motion.along(motion.table.s(nearest_parameters(motion.curve, now)))
+        order = sorted(range(len(objects)), key=lambda k: (-along[k], objects[k].name))
+        slots = {objects[k].name: rank for rank, k in enumerate(order)}
+    else:
+        order = sorted(range(len(objects)), key=lambda k: (slots[objects[k].name], objects[k].name))
+    if max(slots[ob.name] for ob in objects) * spacing >= motion.length and motion.wrap:
         raise SplineMotionError(f"{len(objects)} objects {spacing:g} apart need more than the whole loop "
                                 f"({motion.length:.6g}); use a smaller spacing")
     notes.append("in order along the path: " + ", ".join(objects[k].name for k in order))
-    return {objects[k]: replace(motion, lag=rank * spacing, notes=[]) for rank, k in enumerate(order)}
+    return {ob: replace(motion, lag=slots[ob.name] * spacing, notes=[]) for ob in objects}
 
 
 CHECKS = 5  # frames at which what Blender plays is compared with the plan after writing

@@ -31,42 +31,70 @@ class Outcome:
         return f"{self.name}: {self.status}" + (f" ({self.detail})" if self.detail else "")
 
 
-def update_bakes(context, scene, objects=None, force: bool = False, known: dict | None = None) -> list[Outcome]:
-    """Re-run the stale recipes of ``objects`` (default: every baked object of ``scene``).
+def _recipe(ob, bake_id: str):
+    """The recipe of ``ob`` from the bake ``bake_id`` (looked up afresh: re-baking replaces recipes)."""
+    return next((r for r in ob.spline_motion_bakes if r.bake_id == bake_id), None)
 
-    force : also re-bake recipes that are up to date or whose keys were edited by hand.
+
+def _groups(scene, obs) -> dict:
+    """{bake id: [(object, recipe index)]}: every bake of ``obs``, each with all its members
+    in ``scene`` (a bake group is updated as a whole: the scope expands to it)."""
+    ids = {r.bake_id for ob in obs for r in ob.spline_motion_bakes}
+    groups = {}
+    for ob in sorted(recipes.baked_objects(scene), key=lambda o: o.name):
+        for i, r in enumerate(ob.spline_motion_bakes):
+            if r.bake_id in ids:
+                groups.setdefault(r.bake_id, []).append((ob, i))
+    return groups
+
+
+def update_bakes(context, scene, objects=None, force: bool = False, known: dict | None = None) -> list[Outcome]:
+    """Re-run the stale bakes of ``objects`` (default: every baked object of ``scene``).
+
+    A bake group (the objects baked together) is updated as a whole or not at all: the
+    members outside ``objects`` come with it, an up-to-date member is re-baked with its
+    group, and when any member's keys were edited by hand a plain update skips the whole
+    group (``force`` re-bakes every member, in the original order and train slots).
+    force : also re-bake groups that are up to date or whose keys were edited by hand.
     known : {(object pointer, recipe index): state} already measured (the handler's).
     Returns one ``Outcome`` per recipe, in object-name order. A bake that fails leaves
     its objects as they were (the pipeline plans before it writes)."""
     from .ops_bake import run_bake
 
     obs = recipes.baked_objects(scene) if objects is None else [ob for ob in objects if len(ob.spline_motion_bakes)]
-    outcomes, groups = [], {}
-    for ob in sorted(obs, key=lambda o: o.name):
-        for i, r in enumerate(ob.spline_motion_bakes):
-            st = (known or {}).get((ob.as_pointer(), i)) or recipes.state(scene, ob, r)
-            if st == recipes.NO_PATH:
-                outcomes.append(Outcome(ob.name, "skipped", "its path is no longer in the scene"))
-            elif st == recipes.EDITED and not force:
-                outcomes.append(Outcome(ob.name, "skipped", "edited by hand; force re-bakes it"))
-            elif st == recipes.UP_TO_DATE and not force:
-                outcomes.append(Outcome(ob.name, "up to date"))
-            else:
-                groups.setdefault(r.bake_id, []).append((r.order, ob.name, ob, r))
-    for bake_id, members in groups.items():
-        members.sort(key=lambda m: (m[0], m[1]))
-        first = members[0][3]
+    scoped = {ob.name for ob in obs}
+    outcomes = []
+    for bake_id, members in _groups(scene, obs).items():
+        states = [(known or {}).get((ob.as_pointer(), i)) or recipes.state(scene, ob, ob.spline_motion_bakes[i])
+                  for ob, i in members]
+        edited = [ob.name for (ob, _i), st in zip(members, states) if st == recipes.EDITED]
+        if recipes.NO_PATH in states:
+            outcomes += [Outcome(ob.name, "skipped", "its path is no longer in the scene") for ob, _i in members]
+            continue
+        if edited and not force:
+            names = ", ".join(edited)
+            outcomes += [Outcome(ob.name, "skipped", "edited by hand; force re-bakes it" if ob.name in edited else
+                                 f"baked together with {names}, edited by hand: the group is updated as a whole "
+                                 "or not at all; force re-bakes it") for ob, _i in members]
+            continue
+        if all(st == recipes.UP_TO_DATE for st in states) and not force:
+            outcomes += [Outcome(ob.name, "up to date") for ob, _i in members]
+            continue
+        rows = sorted(((ob.spline_motion_bakes[i].order, ob.name, ob) for ob, i in members), key=lambda m: m[:2])
+        first = _recipe(rows[0][2], bake_id)
         path_ob, opts = first.path, recipes.options_of(first)
         opts.new_action = False  # the keys are already in the action the bake made
-        order = {name: o for o, name, _ob, _r in members}
-        targets = [ob for _o, _name, ob, _r in members]
+        order = {name: o for o, name, _ob in rows}
+        targets = [ob for _o, _name, ob in rows]
         try:
             with recipes.rebaking(bake_id, order):
                 run_bake(context, scene, targets, path_ob, opts)
         except USER_ERRORS as err:
             outcomes += [Outcome(ob.name, "failed", str(err)) for ob in targets]
             continue
-        outcomes += [Outcome(ob.name, "updated", f"along {path_ob.name}") for ob in targets]
+        lead = ", ".join(sorted(scoped & set(order)))
+        outcomes += [Outcome(ob.name, "updated", f"along {path_ob.name}" +
+                             ("" if ob.name in scoped else f", baked together with {lead}")) for ob in targets]
     outcomes.sort(key=lambda o: o.name)
     return outcomes
 

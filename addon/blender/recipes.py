@@ -49,7 +49,10 @@ class SplineMotionBake(bpy.types.PropertyGroup):
 
     path: PointerProperty(type=bpy.types.Object, name="Path", description="The curve object this bake follows")
     bake_id: StringProperty(name="Bake", description="Identifies the objects baked together in one bake")
-    order: IntProperty(name="Order", description="This object's place among the objects baked together", min=0)
+    order: IntProperty(name="Order", description="This object's place among the objects baked together (with "
+                       "Spacing: its slot in the train, 0 the leader, each next one Spacing further behind)", min=0)
+    owner: StringProperty(name="Owner", description="The name of the object this bake was made for (a copy made "
+                          "with Shift+D has another name: it is not a member of the original's bake)")
     options: StringProperty(name="Options", description="Every option of the bake (JSON)")
     frame_start: IntProperty(name="Start", description="First baked frame")
     frame_end: IntProperty(name="End", description="Last baked frame")
@@ -232,6 +235,12 @@ def keys_fingerprint(ob, channels: list[tuple[str, int]], f0: float, f1: float) 
 _REBAKE: dict = {}  # while an update re-runs a bake: {"bake_id": ..., "order": {object name: order}}
 
 
+def rebake_slots() -> dict | None:
+    """{object name: slot} while an update re-runs a bake with Spacing (each object
+    keeps its place in the train, ``_followers`` of ops_bake), else None."""
+    return _REBAKE.get("order") if _REBAKE else None
+
+
 @contextlib.contextmanager
 def rebaking(bake_id: str, order: dict):
     """Inside the block, ``record`` keeps the recipe's bake id and order (an update, not a new bake)."""
@@ -249,6 +258,8 @@ def record(scene, plan, path_ob, opts) -> None:
     bake_id = _REBAKE.get("bake_id") or uuid.uuid4().hex
     order = _REBAKE.get("order", {})
     stored = options_json(opts)
+    spacing = float(getattr(opts, "spacing", 0.0))
+    lags = getattr(plan, "lags", {})
     for i, (ob, keys) in enumerate(plan.keys.items()):
         if not isinstance(ob, bpy.types.Object):  # bones: not recorded yet
             continue
@@ -259,7 +270,10 @@ def record(scene, plan, path_ob, opts) -> None:
                 coll.remove(j)
         chans = [(k.data_path, int(k.index)) for k in keys]
         r = coll.add()
-        r.path, r.bake_id, r.order = path_ob, bake_id, order.get(ob.name, i)
+        slot = order.get(ob.name, i)
+        if spacing > 0 and len(plan.keys) > 1 and ob in lags:
+            slot = round(lags[ob] / spacing)  # its place in the train
+        r.path, r.bake_id, r.order, r.owner = path_ob, bake_id, slot, ob.name
         r.options, r.frame_start, r.frame_end, r.channels = stored, f0, f1, json.dumps(chans)
         r.inputs = inputs_fingerprint(scene, ob, path_ob, opts)
         r.keys = keys_fingerprint(ob, chans, f0, f1)

@@ -127,10 +127,11 @@ def test_hand_edit_survives_a_plain_update_and_force_rebakes_it(scene):
     assert recipes.state(scene, car, car.spline_motion_bakes[0]) == recipes.EDITED
     outcomes = {o.name: o for o in update_bakes(bpy.context, scene)}
     assert outcomes["Car"].status == "skipped" and "edited by hand" in outcomes["Car"].line()
-    assert outcomes["Van"].status == "updated"
-    assert np.array_equal(_location_keys(car), edited)
+    van_keys = _location_keys(van).copy()
+    assert outcomes["Van"].status == "skipped"  # baked together with the car: the group is kept whole
+    assert np.array_equal(_location_keys(car), edited) and np.array_equal(_location_keys(van), van_keys)
     car_f, van_f = _on_road(scene, road, car, van)
-    assert _follows(van_f) and not _follows(car_f)
+    assert not _follows(van_f) and not _follows(car_f)
     assert bpy.ops.spline_motion.update_bakes(force=True) == {"FINISHED"}
     assert all(_follows(f) for f in _on_road(scene, road, car, van))
 
@@ -145,7 +146,7 @@ def test_operator_warns_naming_the_hand_edited_object(scene, capfd):
     assert bpy.ops.spline_motion.update_bakes() == {"FINISHED"}
     out = capfd.readouterr()
     text = out.out + out.err
-    assert "Car: skipped (edited by hand" in text and "1 updated" in text
+    assert "Car: skipped (edited by hand" in text and "2 skipped" in text
 
 
 def test_auto_update_on_edit_and_view_layer_update(scene):
@@ -251,7 +252,7 @@ def test_update_scope_selected(scene):
     _select([car], car)
     assert bpy.ops.spline_motion.update_bakes(scope="SELECTED") == {"FINISHED"}
     car_f, van_f = _on_road(scene, road, car, van)
-    assert _follows(car_f) and not _follows(van_f)
+    assert _follows(car_f) and _follows(van_f)  # baked together: the scope expands to the whole group
 
 
 def test_deleted_path_is_skipped_with_a_warning(scene):
@@ -300,7 +301,7 @@ def test_rebake_cli_skips_hand_edits_unless_forced(scene, tmp_path, capsys):
     capsys.readouterr()
     assert cli.main(["rebake", str(src)]) == 0
     lines = _lines(capsys)
-    assert lines[0].startswith("Car: skipped (edited by hand") and lines[1] == "Van: up to date"
+    assert lines[0].startswith("Car: skipped (edited by hand") and lines[1].startswith("Van: skipped (baked together with Car")
     assert cli.main(["rebake", str(src), "--force", "--overwrite", "-o", str(src)]) == 0
     assert _lines(capsys)[:2] == ["Car: updated (along Road)", "Van: updated (along Road)"]
     bpy.ops.wm.open_mainfile(filepath=str(src))

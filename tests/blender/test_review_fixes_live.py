@@ -1,0 +1,130 @@
+"""Live bakes after the new-user review: bake groups (trains) updated as a whole,
+Shift+D copies out of the original's train, fingerprints that see every input, stale
+keys of a shrunk range removed.
+
+Every check reads the scene back as Blender plays it (``frame_set`` + evaluated
+``matrix_world``) against the independent oracle of ``test_ops_bake`` (own Bezier
+evaluation, Gauss-Legendre arc length checked by scipy, Newton projection).
+"""
+
+from __future__ import annotations
+
+import bpy
+import numpy as np
+import pytest
+
+import addon
+from addon.blender import anim
+from tests.blender.test_ops_bake import FRAMES, Arc, BezierOracle, bezier_path, project, track
+
+SPACING = 0.7
+TOL = 1e-4  # path units (the road is ~25 long): distance off the path, error of a gap
+
+
+@pytest.fixture
+def scene(scene):
+    addon.register()
+    scene.frame_start, scene.frame_end = FRAMES
+    return scene
+
+
+def _select(objects, active):
+    for ob in bpy.context.view_layer.objects:
+        ob.select_set(False)
+    for ob in objects:
+        ob.select_set(True)
+    active.select_set(True)
+    bpy.context.view_layer.objects.active = active
+
+
+def _train(scene, n=3):
+    """Cubes (Add menu) standing along the road, baked together with Spacing: Car0 leads."""
+    road = bezier_path(scene)
+    oracle = BezierOracle(road)
+    cars = []
+    for k in range(n):
+        bpy.ops.mesh.primitive_cube_add(size=0.3, location=tuple(oracle.point(np.array([1.5 - 0.3 * k]))[0]))
+        cars.append(bpy.context.active_object)
+        cars[-1].name = f"Car{k}"
+    _select(cars, road)
+    assert bpy.ops.spline_motion.bake_along_curve(spacing=SPACING, start_offset=SPACING * n) == {"FINISHED"}
+    return road, cars
+
+
+def _edit_road(road):
+    bp = road.data.splines[0].bezier_points[2]
+    bp.co.x += 1.0
+    bp.handle_left.x += 1.3
+    bp.handle_right.y -= 0.7
+    bpy.context.view_layer.update()
+
+
+def _along(scene, road, *objects):
+    """(max distance off the road, arc lengths (m, frames)) of each object as Blender plays it."""
+    bpy.context.view_layer.update()
+    oracle = BezierOracle(road)
+    arc = Arc(oracle)
+    off, s = 0.0, []
+    for ob in objects:
+        world = track(scene, ob)
+        t = project(oracle, world)
+        off = max(off, float(np.linalg.norm(oracle.point(t) - world, axis=-1).max()))
+        s.append(arc.s(t))
+    return off, np.array(s)
+
+
+def _gaps_ok(scene, road, cars) -> bool:
+    """Every car on the road, each exactly SPACING behind the one before, at every frame."""
+    off, s = _along(scene, road, *cars)
+    return off < TOL and np.abs(s[:-1] - s[1:] - SPACING).max() < TOL
+
+
+def _keys(ob) -> np.ndarray:
+    out = []
+    for fc in anim.channels(ob):
+        buf = np.empty(2 * len(fc.keyframe_points))
+        fc.keyframe_points.foreach_get("co", buf)
+        out.append(buf)
+    return np.concatenate(out)
+
+
+# ------------------------------------------------------------------ 1. bake groups
+@pytest.mark.parametrize("who", [0, 2])
+def test_active_scope_on_one_car_rebakes_the_whole_train_in_its_slots(scene, who):
+    road, cars = _train(scene)
+    assert _gaps_ok(scene, road, cars)
+    _edit_road(road)
+    _select([cars[who]], cars[who])
+    assert bpy.ops.spline_motion.update_bakes(scope="ACTIVE") == {"FINISHED"}
+    assert _gaps_ok(scene, road, cars)
+
+
+def test_hand_edited_car_keeps_the_whole_train_unless_forced(scene, capfd):
+    road, cars = _train(scene)
+    fc = anim.channels(cars[0]).find("location", 2)
+    fc.keyframe_points[99].co.y += 0.2
+    fc.update()
+    before = [_keys(c) for c in cars]
+    _edit_road(road)
+    capfd.readouterr()
+    assert bpy.ops.spline_motion.update_bakes() == {"FINISHED"}
+    out = capfd.readouterr()
+    text = out.out + out.err
+    assert "Car0: skipped (edited by hand" in text and "3 skipped" in text
+    assert "Car1: skipped (baked together with Car0, edited by hand" in text
+    assert all(np.array_equal(_keys(c), b) for c, b in zip(cars, before))
+    assert bpy.ops.spline_motion.update_bakes(force=True) == {"FINISHED"}
+    assert _gaps_ok(scene, road, cars)
+
+
+def test_up_to_date_member_is_rebaked_with_its_group(scene):
+    from addon.blender import recipes
+
+    road, cars = _train(scene, 2)
+    r1 = cars[1].spline_motion_bakes[0]
+    r1.inputs = "stale"  # only the follower is stale: the leader must come along
+    _edit_road(road)
+    r0 = cars[0].spline_motion_bakes[0]
+    r0.inputs = recipes.inputs_fingerprint(scene, cars[0], road, recipes.options_of(r0))  # "up to date"
+    assert bpy.ops.spline_motion.update_bakes() == {"FINISHED"}
+    assert _gaps_ok(scene, road, cars)
