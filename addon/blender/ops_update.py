@@ -9,6 +9,7 @@ and the ``rebake`` command of the CLI.
 
 from __future__ import annotations
 
+import uuid
 from dataclasses import dataclass
 
 import bpy
@@ -36,16 +37,41 @@ def _recipe(ob, bake_id: str):
     return next((r for r in ob.spline_motion_bakes if r.bake_id == bake_id), None)
 
 
+def _detach_copies(members: list) -> list:
+    """Take Shift+D copies out of a bake group (``members``: [(object, recipe index)]):
+    when objects share a slot, the one the bake was made for (``owner``; for recipes
+    older than ``owner``, the first by name) keeps it; each other one gets a bake of its
+    own (a new bake id, slot 0: it follows the same path with the same options, alone,
+    so at the leader's place). Returns the members that stay."""
+    by_slot = {}
+    for ob, i in members:
+        by_slot.setdefault(ob.spline_motion_bakes[i].order, []).append((ob, i))
+    stay = []
+    for claim in by_slot.values():
+        keep = next(((ob, i) for ob, i in claim if ob.spline_motion_bakes[i].owner == ob.name), claim[0])
+        stay.append(keep)
+        for ob, i in claim:
+            r = ob.spline_motion_bakes[i]
+            if (ob, i) != keep:
+                r.bake_id, r.order = uuid.uuid4().hex, 0
+            r.owner = ob.name
+    return stay
+
+
 def _groups(scene, obs) -> dict:
     """{bake id: [(object, recipe index)]}: every bake of ``obs``, each with all its members
     in ``scene`` (a bake group is updated as a whole: the scope expands to it)."""
-    ids = {r.bake_id for ob in obs for r in ob.spline_motion_bakes}
-    groups = {}
-    for ob in sorted(recipes.baked_objects(scene), key=lambda o: o.name):
-        for i, r in enumerate(ob.spline_motion_bakes):
-            if r.bake_id in ids:
-                groups.setdefault(r.bake_id, []).append((ob, i))
-    return groups
+    def collect(ids):
+        groups = {}
+        for ob in sorted(recipes.baked_objects(scene), key=lambda o: o.name):
+            for i, r in enumerate(ob.spline_motion_bakes):
+                if r.bake_id in ids:
+                    groups.setdefault(r.bake_id, []).append((ob, i))
+        return groups
+
+    for members in collect({r.bake_id for ob in obs for r in ob.spline_motion_bakes}).values():
+        _detach_copies(members)
+    return collect({r.bake_id for ob in obs for r in ob.spline_motion_bakes})
 
 
 def update_bakes(context, scene, objects=None, force: bool = False, known: dict | None = None) -> list[Outcome]:

@@ -17,8 +17,9 @@ keyed, and two fingerprints (BLAKE2b, hex):
 The recipe lives in the .blend as the object's custom data, so it survives save and
 reopen and is copied with the object (Shift+D: the copy keeps the recipe and follows the
 path too, as a Follow Path constraint would; a path duplicated with it is remapped to
-the new path by Blender). ``record`` is the one hook ``ops_bake.run_bake`` calls after
-writing; ``state`` compares a recipe with the scene now.
+the new path by Blender; ``owner``, the name of the object the bake was made for, tells
+the copy, which Update Bakes takes out of the original's bake group). ``record`` is the one hook ``ops_bake.run_bake``
+calls after writing; ``state`` compares a recipe with the scene now.
 """
 
 from __future__ import annotations

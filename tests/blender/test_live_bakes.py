@@ -301,7 +301,8 @@ def test_rebake_cli_skips_hand_edits_unless_forced(scene, tmp_path, capsys):
     capsys.readouterr()
     assert cli.main(["rebake", str(src)]) == 0
     lines = _lines(capsys)
-    assert lines[0].startswith("Car: skipped (edited by hand") and lines[1].startswith("Van: skipped (baked together with Car")
+    assert lines[0].startswith("Car: skipped (edited by hand")
+    assert lines[1].startswith("Van: skipped (baked together with Car")
     assert cli.main(["rebake", str(src), "--force", "--overwrite", "-o", str(src)]) == 0
     assert _lines(capsys)[:2] == ["Car: updated (along Road)", "Van: updated (along Road)"]
     bpy.ops.wm.open_mainfile(filepath=str(src))

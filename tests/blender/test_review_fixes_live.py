@@ -128,3 +128,33 @@ def test_up_to_date_member_is_rebaked_with_its_group(scene):
     r0.inputs = recipes.inputs_fingerprint(scene, cars[0], road, recipes.options_of(r0))  # "up to date"
     assert bpy.ops.spline_motion.update_bakes() == {"FINISHED"}
     assert _gaps_ok(scene, road, cars)
+
+
+# ------------------------------------------------------------------ 2. Shift+D
+def test_shift_d_copy_of_the_leader_leaves_the_original_train_alone(scene):
+    road, cars = _train(scene, 2)
+    _select([cars[0]], cars[0])
+    bpy.ops.object.duplicate()
+    copy = bpy.context.active_object
+    assert copy not in cars
+    fc = anim.channels(copy).find("location", 0)  # the copy's action is its own (Shift+D copies actions)
+    fc.keyframe_points[30].co.y += 0.5
+    fc.update()
+    edited = _keys(copy)
+    _edit_road(road)
+    assert bpy.ops.spline_motion.update_bakes() == {"FINISHED"}
+    assert _gaps_ok(scene, road, cars)  # the train follows the edited road, gaps exactly SPACING
+    assert np.array_equal(_keys(copy), edited)  # the copy's hand edit is kept (it is its own bake now)
+    assert copy.spline_motion_bakes[0].bake_id != cars[0].spline_motion_bakes[0].bake_id
+
+
+def test_shift_d_copy_of_a_follower_bakes_alone_at_the_leaders_place(scene):
+    road, cars = _train(scene, 2)
+    _select([cars[1]], cars[1])
+    bpy.ops.object.duplicate()
+    copy = bpy.context.active_object
+    _edit_road(road)
+    assert bpy.ops.spline_motion.update_bakes() == {"FINISHED"}
+    assert _gaps_ok(scene, road, cars)
+    off, s = _along(scene, road, cars[0], copy)
+    assert off < TOL and np.abs(s[0] - s[1]).max() < TOL
