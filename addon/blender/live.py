@@ -3,7 +3,8 @@ objects that follow it, from a ``depsgraph_update_post`` handler.
 
 The handler does nothing while it runs (re-entry), while paused (``paused()``: the
 CLI), during playback or rendering, or when no ID a recipe depends on (the path object
-and its data, the target and its parents, the scene) was moved, reshaped or re-keyed
+and its data, the target, its parents and its constraints' targets (recursively), their
+data and actions, the scene) was moved, reshaped or re-keyed
 (selection and display updates do not count). Otherwise it compares fingerprints and
 re-bakes only recipes whose inputs changed: the update that follows its own write finds
 the fresh fingerprints equal and stops there. Keys edited by hand are left alone (the
@@ -46,12 +47,14 @@ def _playing_or_rendering() -> bool:
 def _depends_on(scene, ob) -> set[int]:
     """Pointers of every ID the recipes of ``ob`` read."""
     ids = {ob.as_pointer(), scene.as_pointer()}
-    p = ob.parent
-    while p is not None:
-        ids.add(p.as_pointer())
-        if p.animation_data is not None and p.animation_data.action is not None:
-            ids.add(p.animation_data.action.as_pointer())
-        p = p.parent
+    for p in recipes.dependencies(ob):  # parents and constraint targets, recursively
+        for idb in (p, getattr(p, "data", None)):
+            if idb is None:
+                continue
+            ids.add(idb.as_pointer())
+            ad = getattr(idb, "animation_data", None)
+            if ad is not None and ad.action is not None:
+                ids.add(ad.action.as_pointer())
     for r in ob.spline_motion_bakes:
         if r.path is not None:
             ids.add(r.path.as_pointer())

@@ -176,22 +176,80 @@ def _fcurves_parts(ob) -> list:
             for fc in chans]
 
 
+_SKIP_PROPS = {"rna_type", "name", "is_valid", "is_override_data_editable", "active", "show_expanded"}
+
+
+def _settings(struct) -> tuple:
+    """The plain settings of an RNA struct (a constraint): every bool, int, float, enum
+    and string property; pointers (the targets) are walked by ``dependencies``."""
+    out = []
+    for prop in struct.bl_rna.properties:
+        if prop.identifier in _SKIP_PROPS or prop.type in {"POINTER", "COLLECTION"}:
+            continue
+        value = getattr(struct, prop.identifier, None)
+        out.append((prop.identifier, _plain(value) if not isinstance(value, (bool, int, float, str)) else value))
+    return tuple(out)
+
+
+def _constraint_targets(c) -> list:
+    """The objects a constraint reads (its target, pole target, Armature's targets)."""
+    obs = [getattr(c, attr, None) for attr in ("target", "pole_target")]
+    obs += [t.target for t in getattr(c, "targets", ())]
+    return [o for o in obs if isinstance(o, bpy.types.Object)]
+
+
+def dependencies(ob) -> list:
+    """Every object that moves ``ob`` besides its own keys: its parents and the targets of
+    its and their constraints, recursively (each once: a cycle ends the walk)."""
+    seen, out, todo = {ob.as_pointer()}, [], [ob]
+    while todo:
+        p = todo.pop(0)
+        for q in [p.parent, *(t for c in p.constraints for t in _constraint_targets(c))]:
+            if q is not None and q.as_pointer() not in seen:
+                seen.add(q.as_pointer())
+                out.append(q)
+                todo.append(q)
+    return out
+
+
+def _curve_settings(ob) -> list:
+    """A Curve's Path Animation (it moves its Follow Path children and constraints) and its keys."""
+    if ob.type != "CURVE":
+        return []
+    d = ob.data
+    parts = [tuple(getattr(d, a, None) for a in ("use_path", "path_duration", "eval_time", "use_path_follow",
+                                                  "use_stretch", "use_deform_bounds", "use_path_clamp"))]
+    ad = d.animation_data
+    if ad is not None and ad.action is not None:
+        parts += [ad.action.name, *_fcurves_parts(d)]
+    return parts
+
+
+def _moves(p, own: bool) -> list:
+    """What of ``p`` moves the target: its parenting, constraints' settings and (for
+    the objects it depends on, ``own`` False) transforms, deltas, keys and path settings."""
+    parts = [p.name, getattr(p.parent, "name", None), p.parent_type, p.parent_bone,
+             np.array(p.matrix_parent_inverse, np.float64).tobytes()]
+    parts += [(c.type, c.name, _settings(c), tuple(t.name for t in _constraint_targets(c))) for c in p.constraints]
+    if not own:
+        parts += [np.array(p.matrix_basis, np.float64).tobytes(), tuple(p.delta_location),
+                  tuple(p.delta_rotation_euler), tuple(p.delta_rotation_quaternion), tuple(p.delta_scale),
+                  is_animated(p), *_fcurves_parts(p), *_curve_settings(p)]
+        if p.type in {"CURVE", "CURVES"}:
+            parts += _path_parts(p)
+    return parts
+
+
 def _target_parts(ob) -> list:
-    """The target's parent chain and delta transforms, as bytes."""
+    """The target's parent chain, constraints (and their targets) and delta transforms, as bytes."""
     parts = [ob.rotation_mode, tuple(ob.delta_location), tuple(ob.delta_rotation_euler),
              tuple(ob.delta_rotation_quaternion), tuple(ob.delta_scale), tuple(np.sign(ob.scale))]
     if is_static(ob):
         return parts + [np.array(static_map(ob), np.float64).tobytes()]
-    # a moving chain: everything that moves it (not sampled frame by frame: that is the bake's work)
-    p = ob
-    while p is not None:
-        parts += [p.name, p.parent_type, p.parent_bone, np.array(p.matrix_parent_inverse, np.float64).tobytes()]
-        if p is not ob:
-            parts += [np.array(p.matrix_basis, np.float64).tobytes(), is_animated(p)]
-            parts += _fcurves_parts(p)
-        parts += [(c.type, c.name, c.enabled, c.influence, getattr(getattr(c, "target", None), "name", None))
-                  for c in p.constraints]
-        p = p.parent
+    # what moves it (not sampled frame by frame: that is the bake's work)
+    parts += _moves(ob, own=True)
+    for p in dependencies(ob):
+        parts += _moves(p, own=False)
     return parts
 
 

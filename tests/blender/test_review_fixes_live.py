@@ -158,3 +158,81 @@ def test_shift_d_copy_of_a_follower_bakes_alone_at_the_leaders_place(scene):
     assert _gaps_ok(scene, road, cars)
     off, s = _along(scene, road, cars[0], copy)
     assert off < TOL and np.abs(s[0] - s[1]).max() < TOL
+
+
+# ------------------------------------------------------------------ 3. fingerprint inputs
+def _on_road(scene, road, ob) -> bool:
+    """The object plays on the road, at constant speed from its start to its end."""
+    off, s = _along(scene, road, ob)
+    length = Arc(BezierOracle(road)).length
+    return off < TOL and np.abs(s[0] - np.linspace(0, length, len(s[0]))).max() < TOL
+
+
+def _child_of_mover(scene):
+    road = bezier_path(scene)
+    bpy.ops.object.empty_add(location=(3.0, -2.0, 0.0))
+    target = bpy.context.active_object
+    target.keyframe_insert("location", frame=FRAMES[0])
+    target.location = (0.0, 5.0, 2.0)
+    target.keyframe_insert("location", frame=FRAMES[1])
+    bpy.ops.mesh.primitive_cube_add(size=0.3)
+    ob = bpy.context.active_object
+    ob.constraints.new("CHILD_OF").target = target
+    _select([ob], road)
+    assert bpy.ops.spline_motion.bake_along_curve() == {"FINISHED"}
+    assert _on_road(scene, road, ob)
+    return road, target, ob
+
+
+def _stale(scene, ob) -> bool:
+    from addon.blender import recipes
+
+    bpy.context.view_layer.update()
+    return recipes.state(scene, ob, ob.spline_motion_bakes[0]) == recipes.CHANGED
+
+
+@pytest.mark.parametrize("edit", ["key", "delta", "influence"])
+def test_child_of_target_edits_make_the_bake_stale(scene, edit):
+    road, target, ob = _child_of_mover(scene)
+    if edit == "key":
+        fc = anim.channels(target).find("location", 0)
+        fc.keyframe_points[-1].co.y = -4.0
+        fc.update()
+    elif edit == "delta":
+        target.delta_location = (0.0, 0.0, 1.0)
+    else:
+        ob.constraints[0].influence = 0.5
+    assert _stale(scene, ob)
+    assert not _on_road(scene, road, ob)  # the edit moved it off the road: the stale state is true
+    assert bpy.ops.spline_motion.update_bakes() == {"FINISHED"}
+    assert _on_road(scene, road, ob)
+
+
+def _follow_path_child(scene):
+    road = bezier_path(scene)
+    bpy.ops.mesh.primitive_cube_add(size=0.3, location=(3.0, 0.0, 0.0))
+    ob = bpy.context.active_object
+    _select([ob], road)
+    bpy.ops.object.parent_set(type="FOLLOW")  # Ctrl+P > Follow Path: the curve's Path Animation moves it
+    bpy.context.view_layer.update()
+    _select([ob], road)
+    assert bpy.ops.spline_motion.bake_along_curve() == {"FINISHED"}
+    assert _on_road(scene, road, ob)
+    return road, ob
+
+
+@pytest.mark.parametrize("edit", ["frames", "eval_time_key", "use_path"])
+def test_parent_curve_path_animation_edits_make_the_bake_stale(scene, edit):
+    road, ob = _follow_path_child(scene)
+    d = road.data
+    if edit == "frames":
+        d.path_duration = 50
+    elif edit == "eval_time_key":
+        for frame, value in ((FRAMES[0], 0.0), (FRAMES[1], 60.0)):  # key Evaluation Time
+            d.eval_time = value
+            d.keyframe_insert("eval_time", frame=frame)
+    else:
+        d.use_path = False
+    assert _stale(scene, ob)
+    assert bpy.ops.spline_motion.update_bakes() == {"FINISHED"}
+    assert _on_road(scene, road, ob)
