@@ -13,6 +13,7 @@ import uuid
 from dataclasses import dataclass
 
 import bpy
+import numpy as np
 from bpy.props import BoolProperty, EnumProperty, IntProperty
 
 from . import recipes
@@ -35,6 +36,30 @@ class Outcome:
 def _recipe(ob, bake_id: str):
     """The recipe of ``ob`` from the bake ``bake_id`` (looked up afresh: re-baking replaces recipes)."""
     return next((r for r in ob.spline_motion_bakes if r.bake_id == bake_id), None)
+
+
+def _drop_outside(ob, channels, old: tuple, new: tuple) -> int:
+    """Remove the keys an earlier bake wrote (on ``channels``, in the ``old`` frame range)
+    that lie outside the ``new`` range of its re-bake; keys outside ``old`` stay.
+    Returns how many keys were removed."""
+    from . import anim
+    from .write import _read_keys, _write_keys
+
+    chans = anim.channels(ob) if ob.animation_data else None
+    eps, removed = recipes.KEY_EPS, 0
+    for data_path, index in channels:
+        fc = chans.find(data_path, index) if chans is not None else None
+        if fc is None or not len(fc.keyframe_points):
+            continue
+        data = _read_keys(fc)
+        x = data["co"][:, 0]
+        drop = (x >= old[0] - eps) & (x <= old[1] + eps) & ((x < new[0] - eps) | (x > new[1] + eps))
+        if drop.any():
+            keep = ~drop
+            _write_keys(fc, {k: v[keep] for k, v in data.items()}, int(keep.sum()), np.ones(int(keep.sum()), bool))
+            fc.update()
+            removed += int(drop.sum())
+    return removed
 
 
 def _detach_copies(members: list) -> list:
@@ -112,12 +137,20 @@ def update_bakes(context, scene, objects=None, force: bool = False, known: dict 
         opts.new_action = False  # the keys are already in the action the bake made
         order = {name: o for o, name, _ob in rows}
         targets = [ob for _o, _name, ob in rows]
+        old = {ob.name: ((r.frame_start, r.frame_end), recipes.channels_of(r))
+               for ob in targets for r in [_recipe(ob, bake_id)]}
         try:
             with recipes.rebaking(bake_id, order):
                 run_bake(context, scene, targets, path_ob, opts)
         except USER_ERRORS as err:
             outcomes += [Outcome(ob.name, "failed", str(err)) for ob in targets]
             continue
+        for ob in targets:  # a shorter range: the old bake's keys outside the new one go
+            r = _recipe(ob, bake_id)
+            span, chans = old[ob.name]
+            if r is not None and span != (r.frame_start, r.frame_end):
+                _drop_outside(ob, chans, span, (r.frame_start, r.frame_end))
+                r.keys = recipes.keys_fingerprint(ob, recipes.channels_of(r), r.frame_start, r.frame_end)
         lead = ", ".join(sorted(scoped & set(order)))
         outcomes += [Outcome(ob.name, "updated", f"along {path_ob.name}" +
                              ("" if ob.name in scoped else f", baked together with {lead}")) for ob in targets]

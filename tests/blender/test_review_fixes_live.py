@@ -236,3 +236,32 @@ def test_parent_curve_path_animation_edits_make_the_bake_stale(scene, edit):
     assert _stale(scene, ob)
     assert bpy.ops.spline_motion.update_bakes() == {"FINISHED"}
     assert _on_road(scene, road, ob)
+
+
+# ------------------------------------------------------------------ 4. a shorter range
+def test_shrinking_the_range_removes_the_old_keys_outside_it_and_keeps_the_users(scene):
+    road = bezier_path(scene)
+    bpy.ops.mesh.primitive_cube_add(size=0.3)
+    ob = bpy.context.active_object
+    ob.location.x = 5.0
+    ob.keyframe_insert("location", index=0, frame=FRAMES[1] + 20)  # the user's key, after the baked range
+    _select([ob], road)
+    assert bpy.ops.spline_motion.bake_along_curve() == {"FINISHED"}
+    scene.frame_end = 60
+    bpy.context.view_layer.update()
+    assert bpy.ops.spline_motion.update_bakes() == {"FINISHED"}
+    frames = {i: _keys_of(ob, "location", i)[:, 0] for i in range(3)}
+    assert np.array_equal(frames[0], np.r_[np.arange(1, 61), FRAMES[1] + 20])
+    assert np.array_equal(frames[1], np.arange(1, 61)) and np.array_equal(frames[2], np.arange(1, 61))
+    world = track(scene, ob)  # frames FRAMES[0]..FRAMES[1]
+    end = world[60 - FRAMES[0]]
+    assert np.abs(world[60 - FRAMES[0]:, 1:] - end[1:]).max() < 1e-6  # y, z hold at the new end
+    oracle = BezierOracle(road)
+    assert np.linalg.norm(end - oracle.point(np.array([oracle.domain[1]]))[0]) < TOL
+
+
+def _keys_of(ob, data_path, index) -> np.ndarray:
+    kp = anim.channels(ob).find(data_path, index).keyframe_points
+    buf = np.empty(2 * len(kp))
+    kp.foreach_get("co", buf)
+    return buf.reshape(-1, 2)
