@@ -38,6 +38,15 @@ def _recipe(ob, bake_id: str):
     return next((r for r in ob.spline_motion_bakes if r.bake_id == bake_id), None)
 
 
+SHARED_ADVICE = "turn on New Action, or make the action single-user first"  # check_editable's, for a bake
+
+
+def _for_update(why: str) -> str:
+    """A bake's refusal, with the advice Update Bakes can follow (it has no New Action)."""
+    return why.replace(SHARED_ADVICE, "make the action single-user (Object > Relations > Make Single User > Object "
+                       "Animation) and update again, or bake it again with New Action")
+
+
 def _drop_outside(ob, channels, old: tuple, new: tuple) -> int:
     """Remove the keys an earlier bake wrote (on ``channels``, in the ``old`` frame range)
     that lie outside the ``new`` range of its re-bake; keys outside ``old`` stay.
@@ -143,7 +152,7 @@ def update_bakes(context, scene, objects=None, force: bool = False, known: dict 
             with recipes.rebaking(bake_id, order):
                 run_bake(context, scene, targets, path_ob, opts)
         except USER_ERRORS as err:
-            outcomes += [Outcome(ob.name, "failed", str(err)) for ob in targets]
+            outcomes += [Outcome(ob.name, "failed", _for_update(str(err))) for ob in targets]
             continue
         for ob in targets:  # a shorter range: the old bake's keys outside the new one go
             r = _recipe(ob, bake_id)

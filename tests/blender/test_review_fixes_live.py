@@ -265,3 +265,25 @@ def _keys_of(ob, data_path, index) -> np.ndarray:
     buf = np.empty(2 * len(kp))
     kp.foreach_get("co", buf)
     return buf.reshape(-1, 2)
+
+
+# ------------------------------------------------------------------ 5. messages
+def test_update_on_alt_d_copies_sharing_an_action_says_what_to_do_there(scene, capfd):
+    road = bezier_path(scene)
+    bpy.ops.mesh.primitive_cube_add(size=0.3)
+    ob = bpy.context.active_object
+    _select([ob], road)
+    assert bpy.ops.spline_motion.bake_along_curve() == {"FINISHED"}
+    _select([ob], ob)
+    bpy.ops.object.duplicate(linked=True)  # Alt+D: the copy shares the action
+    copy = bpy.context.active_object
+    assert copy.animation_data.action == ob.animation_data.action
+    before = _keys(ob)
+    _edit_road(road)
+    capfd.readouterr()
+    assert bpy.ops.spline_motion.update_bakes() == {"FINISHED"}
+    out = capfd.readouterr()
+    text = out.out + out.err
+    assert "failed" in text and "make the action single-user" in text and "bake it again with New Action" in text
+    assert "turn on New Action" not in text
+    assert np.array_equal(_keys(ob), before)  # nothing written
