@@ -8,9 +8,11 @@ keyed, and two fingerprints (BLAKE2b, hex):
 - ``inputs``: what the keys were computed from: the path's control data (legacy
   splines or Curves attributes; the evaluated path when modifiers or shape keys shape
   it) and its world matrix, the target's parent chain (its world map when it stands
-  still; the chain's transforms, parents, constraints and keys when it moves), the
-  target's delta transforms and rotation mode, the frame range, and the scene's frame
-  rate when the timing or banking uses it;
+  still; when it moves: the transforms, deltas, keys, constraints' settings and
+  parents of every object that moves it (parents and constraint targets, recursively)
+  and a parent curve's Path Animation and its keys), the target's delta transforms
+  and rotation mode, the frame range, and the scene's frame rate when the timing or
+  banking uses it;
 - ``keys``: the keys the bake wrote (every field of every key in the baked range of the
   baked channels): a different value later means the keys were edited by hand.
 
@@ -180,11 +182,12 @@ _SKIP_PROPS = {"rna_type", "name", "is_valid", "is_override_data_editable", "act
 
 
 def _settings(struct) -> tuple:
-    """The plain settings of an RNA struct (a constraint): every bool, int, float, enum
-    and string property; pointers (the targets) are walked by ``dependencies``."""
+    """The plain settings of an RNA struct (a constraint): every editable bool, int,
+    float, enum and string property (read-only ones are results, such as an IK's error);
+    pointers (the targets) are walked by ``dependencies``."""
     out = []
     for prop in struct.bl_rna.properties:
-        if prop.identifier in _SKIP_PROPS or prop.type in {"POINTER", "COLLECTION"}:
+        if prop.identifier in _SKIP_PROPS or prop.is_readonly or prop.type in {"POINTER", "COLLECTION"}:
             continue
         value = getattr(struct, prop.identifier, None)
         out.append((prop.identifier, _plain(value) if not isinstance(value, (bool, int, float, str)) else value))
