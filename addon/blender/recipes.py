@@ -8,17 +8,20 @@ keyed, and two fingerprints (BLAKE2b, hex):
 - ``inputs``: what the keys were computed from: the path's control data (legacy
   splines or Curves attributes; the evaluated path when modifiers or shape keys shape
   it) and its world matrix, the target's parent chain (its world map when it stands
-  still; the chain's transforms, parents, constraints and keys when it moves), the
-  target's delta transforms and rotation mode, the frame range, and the scene's frame
-  rate when the timing or banking uses it;
+  still; when it moves: the transforms, deltas, keys, constraints' settings and
+  parents of every object that moves it (parents and constraint targets, recursively)
+  and a parent curve's Path Animation and its keys), the target's delta transforms
+  and rotation mode, the frame range, and the scene's frame rate when the timing or
+  banking uses it;
 - ``keys``: the keys the bake wrote (every field of every key in the baked range of the
   baked channels): a different value later means the keys were edited by hand.
 
 The recipe lives in the .blend as the object's custom data, so it survives save and
 reopen and is copied with the object (Shift+D: the copy keeps the recipe and follows the
 path too, as a Follow Path constraint would; a path duplicated with it is remapped to
-the new path by Blender). ``record`` is the one hook ``ops_bake.run_bake`` calls after
-writing; ``state`` compares a recipe with the scene now.
+the new path by Blender; ``owner``, the name of the object the bake was made for, tells
+the copy, which Update Bakes takes out of the original's bake group). ``record`` is the one hook ``ops_bake.run_bake``
+calls after writing; ``state`` compares a recipe with the scene now.
 """
 
 from __future__ import annotations
@@ -49,7 +52,10 @@ class SplineMotionBake(bpy.types.PropertyGroup):
 
     path: PointerProperty(type=bpy.types.Object, name="Path", description="The curve object this bake follows")
     bake_id: StringProperty(name="Bake", description="Identifies the objects baked together in one bake")
-    order: IntProperty(name="Order", description="This object's place among the objects baked together", min=0)
+    order: IntProperty(name="Order", description="This object's place among the objects baked together (with "
+                       "Spacing: its slot in the train, 0 the leader, each next one Spacing further behind)", min=0)
+    owner: StringProperty(name="Owner", description="The name of the object this bake was made for (a copy made "
+                          "with Shift+D has another name: it is not a member of the original's bake)")
     options: StringProperty(name="Options", description="Every option of the bake (JSON)")
     frame_start: IntProperty(name="Start", description="First baked frame")
     frame_end: IntProperty(name="End", description="Last baked frame")
@@ -172,22 +178,81 @@ def _fcurves_parts(ob) -> list:
             for fc in chans]
 
 
+_SKIP_PROPS = {"rna_type", "name", "is_valid", "is_override_data_editable", "active", "show_expanded"}
+
+
+def _settings(struct) -> tuple:
+    """The plain settings of an RNA struct (a constraint): every editable bool, int,
+    float, enum and string property (read-only ones are results, such as an IK's error);
+    pointers (the targets) are walked by ``dependencies``."""
+    out = []
+    for prop in struct.bl_rna.properties:
+        if prop.identifier in _SKIP_PROPS or prop.is_readonly or prop.type in {"POINTER", "COLLECTION"}:
+            continue
+        value = getattr(struct, prop.identifier, None)
+        out.append((prop.identifier, _plain(value) if not isinstance(value, (bool, int, float, str)) else value))
+    return tuple(out)
+
+
+def _constraint_targets(c) -> list:
+    """The objects a constraint reads (its target, pole target, Armature's targets)."""
+    obs = [getattr(c, attr, None) for attr in ("target", "pole_target")]
+    obs += [t.target for t in getattr(c, "targets", ())]
+    return [o for o in obs if isinstance(o, bpy.types.Object)]
+
+
+def dependencies(ob) -> list:
+    """Every object that moves ``ob`` besides its own keys: its parents and the targets of
+    its and their constraints, recursively (each once: a cycle ends the walk)."""
+    seen, out, todo = {ob.as_pointer()}, [], [ob]
+    while todo:
+        p = todo.pop(0)
+        for q in [p.parent, *(t for c in p.constraints for t in _constraint_targets(c))]:
+            if q is not None and q.as_pointer() not in seen:
+                seen.add(q.as_pointer())
+                out.append(q)
+                todo.append(q)
+    return out
+
+
+def _curve_settings(ob) -> list:
+    """A Curve's Path Animation (it moves its Follow Path children and constraints) and its keys."""
+    if ob.type != "CURVE":
+        return []
+    d = ob.data
+    parts = [tuple(getattr(d, a, None) for a in ("use_path", "path_duration", "eval_time", "use_path_follow",
+                                                  "use_stretch", "use_deform_bounds", "use_path_clamp"))]
+    ad = d.animation_data
+    if ad is not None and ad.action is not None:
+        parts += [ad.action.name, *_fcurves_parts(d)]
+    return parts
+
+
+def _moves(p, own: bool) -> list:
+    """What of ``p`` moves the target: its parenting, constraints' settings and (for
+    the objects it depends on, ``own`` False) transforms, deltas, keys and path settings."""
+    parts = [p.name, getattr(p.parent, "name", None), p.parent_type, p.parent_bone,
+             np.array(p.matrix_parent_inverse, np.float64).tobytes()]
+    parts += [(c.type, c.name, _settings(c), tuple(t.name for t in _constraint_targets(c))) for c in p.constraints]
+    if not own:
+        parts += [np.array(p.matrix_basis, np.float64).tobytes(), tuple(p.delta_location),
+                  tuple(p.delta_rotation_euler), tuple(p.delta_rotation_quaternion), tuple(p.delta_scale),
+                  is_animated(p), *_fcurves_parts(p), *_curve_settings(p)]
+        if p.type in {"CURVE", "CURVES"}:
+            parts += _path_parts(p)
+    return parts
+
+
 def _target_parts(ob) -> list:
-    """The target's parent chain and delta transforms, as bytes."""
+    """The target's parent chain, constraints (and their targets) and delta transforms, as bytes."""
     parts = [ob.rotation_mode, tuple(ob.delta_location), tuple(ob.delta_rotation_euler),
              tuple(ob.delta_rotation_quaternion), tuple(ob.delta_scale), tuple(np.sign(ob.scale))]
     if is_static(ob):
         return parts + [np.array(static_map(ob), np.float64).tobytes()]
-    # a moving chain: everything that moves it (not sampled frame by frame: that is the bake's work)
-    p = ob
-    while p is not None:
-        parts += [p.name, p.parent_type, p.parent_bone, np.array(p.matrix_parent_inverse, np.float64).tobytes()]
-        if p is not ob:
-            parts += [np.array(p.matrix_basis, np.float64).tobytes(), is_animated(p)]
-            parts += _fcurves_parts(p)
-        parts += [(c.type, c.name, c.enabled, c.influence, getattr(getattr(c, "target", None), "name", None))
-                  for c in p.constraints]
-        p = p.parent
+    # what moves it (not sampled frame by frame: that is the bake's work)
+    parts += _moves(ob, own=True)
+    for p in dependencies(ob):
+        parts += _moves(p, own=False)
     return parts
 
 
@@ -232,6 +297,12 @@ def keys_fingerprint(ob, channels: list[tuple[str, int]], f0: float, f1: float) 
 _REBAKE: dict = {}  # while an update re-runs a bake: {"bake_id": ..., "order": {object name: order}}
 
 
+def rebake_slots() -> dict | None:
+    """{object name: slot} while an update re-runs a bake with Spacing (each object
+    keeps its place in the train, ``_followers`` of ops_bake), else None."""
+    return _REBAKE.get("order") if _REBAKE else None
+
+
 @contextlib.contextmanager
 def rebaking(bake_id: str, order: dict):
     """Inside the block, ``record`` keeps the recipe's bake id and order (an update, not a new bake)."""
@@ -249,6 +320,8 @@ def record(scene, plan, path_ob, opts) -> None:
     bake_id = _REBAKE.get("bake_id") or uuid.uuid4().hex
     order = _REBAKE.get("order", {})
     stored = options_json(opts)
+    spacing = float(getattr(opts, "spacing", 0.0))
+    lags = getattr(plan, "lags", {})
     for i, (ob, keys) in enumerate(plan.keys.items()):
         if not isinstance(ob, bpy.types.Object):  # bones: not recorded yet
             continue
@@ -259,7 +332,10 @@ def record(scene, plan, path_ob, opts) -> None:
                 coll.remove(j)
         chans = [(k.data_path, int(k.index)) for k in keys]
         r = coll.add()
-        r.path, r.bake_id, r.order = path_ob, bake_id, order.get(ob.name, i)
+        slot = order.get(ob.name, i)
+        if spacing > 0 and len(plan.keys) > 1 and ob in lags:
+            slot = round(lags[ob] / spacing)  # its place in the train
+        r.path, r.bake_id, r.order, r.owner = path_ob, bake_id, slot, ob.name
         r.options, r.frame_start, r.frame_end, r.channels = stored, f0, f1, json.dumps(chans)
         r.inputs = inputs_fingerprint(scene, ob, path_ob, opts)
         r.keys = keys_fingerprint(ob, chans, f0, f1)

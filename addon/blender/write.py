@@ -150,7 +150,7 @@ def validate(id_data, keys: list[ChannelKeys], frame_range: tuple[float, float] 
                                     "baked motion; remove or apply them first")
 
 
-def _read_keys(fc) -> dict[str, np.ndarray]:
+def read_key_fields(fc) -> dict[str, np.ndarray]:
     kp = fc.keyframe_points
     n = len(kp)
     out = {}
@@ -161,7 +161,7 @@ def _read_keys(fc) -> dict[str, np.ndarray]:
     return out
 
 
-def _write_keys(fc, data: dict[str, np.ndarray], n: int, kept: np.ndarray) -> None:
+def write_key_fields(fc, data: dict[str, np.ndarray], n: int, kept: np.ndarray) -> None:
     """Replace all keys of ``fc`` by ``data``. Fields in ``_DEFAULT_FIELDS`` are given
     only for the kept keys (rows where ``kept``); new keys keep the defaults Blender
     gives them (easing, back, amplitude, period, selection)."""
@@ -249,7 +249,7 @@ def _write_channel(fc, ck: ChannelKeys, lo: float, hi: float, enums: dict) -> in
                 kp.foreach_set(name, new[name].astype(np.float32).ravel())
         fc.update()
         return n_old
-    old = _read_keys(fc)
+    old = read_key_fields(fc)
     n = nb + nn + na
     data = {}
     for name, width, dtype in _FIELDS:
@@ -259,7 +259,7 @@ def _write_channel(fc, ck: ChannelKeys, lo: float, hi: float, enums: dict) -> in
             rows = np.asarray(new[name]).reshape((nn, width) if width > 1 else (nn,))
             data[name] = np.concatenate([old[name][before], rows, old[name][after]]).astype(dtype)
     kept = np.concatenate([np.ones(nb, bool), np.zeros(nn, bool), np.ones(na, bool)])
-    _write_keys(fc, data, n, kept)
+    write_key_fields(fc, data, n, kept)
     fc.update()
     for name in ("handle_left", "handle_right"):
         now = np.empty(2 * n, np.float32)
@@ -411,9 +411,9 @@ def restore(snap: Snapshot) -> None:
                 if fc is not None:
                     chans.remove(fc)
             else:
-                data = _read_keys(saved.find(path, index))
+                data = read_key_fields(saved.find(path, index))
                 n = len(data["co"])
-                _write_keys(fc, data, n, np.ones(n, dtype=bool))
+                write_key_fields(fc, data, n, np.ones(n, dtype=bool))
         if anim.LAYERED and snap.slot_identifier is None and ad.action_slot is not None:
             slot = ad.action_slot
             ad.action_slot = None
