@@ -151,6 +151,7 @@ def validate(id_data, keys: list[ChannelKeys], frame_range: tuple[float, float] 
 
 
 def read_key_fields(fc) -> dict[str, np.ndarray]:
+    """Every per-key field of ``fc`` (``_FIELDS``) as arrays: (n, 2) for points, (n,) else."""
     kp = fc.keyframe_points
     n = len(kp)
     out = {}
