@@ -7,7 +7,8 @@ Keys are read as orientations (``read_keys.rotation_keys``: any rotation mode, m
 hemisphere-consistent), so a quaternion key stored as -q turns the short way. Euler
 keys are the animator's values: by default the result passes through each keyed Euler
 value at its key and turns as many whole times between keys as the keys play
-(``core.turns``); ``shortest_turns`` turns the short way instead (Blender's
+(``core.turns``; keys about several axes: in-between keys from the playback); axis-angle
+keys keep their played turns too; ``shortest_turns`` turns the short way instead (Blender's
 Discontinuity (Euler) Filter, then smooth). By default the spline passes through every
 key at its frame. Components without keys keep their value and are written back only
 when the result moves them.
@@ -67,30 +68,82 @@ def _samples_per_segment(euler: np.ndarray) -> int:
     return int(min(16 + np.ceil(8.0 * widest / np.pi), 4096))
 
 
-def _with_turns(ob, method: str, curve, frames: np.ndarray, evaluators, euler: np.ndarray):
-    """``curve`` with the whole extra turns that the Euler keys play between keys
-    (``core.turns``); ``curve`` itself when the keys turn less than that."""
+def _playback_quats(ob, path: str, values: np.ndarray) -> np.ndarray:
+    """Quaternions (..., 4) Blender plays for Euler or axis-angle channel values (..., 3 or 4)
+    (an axis-angle axis is normalized; a zero axis is the identity, as in Blender)."""
     from ..core.euler import from_euler
+
+    if path == "rotation_euler":
+        return from_euler(values, ob.rotation_mode)
+    angle, axis = values[..., 0], values[..., 1:]
+    size = np.linalg.norm(axis, axis=-1)
+    unit = axis / np.where(size > 0, size, 1.0)[..., None]
+    half = np.where(size > 0, angle, 0.0) / 2.0
+    return np.concatenate([np.cos(half)[..., None], np.sin(half)[..., None] * unit], axis=-1)
+
+
+SUB_TURN = np.pi / 4  # radians: a segment with extra turns about several axes is cut into pieces turning less
+
+
+def _one_axis(quats: np.ndarray, axes: np.ndarray, k: np.ndarray) -> bool:
+    """True when every orientation (..., 4) is the first one turned about one fixed world
+    axis, and that axis is the one the extra turns ``k`` (m,) spin about (``axes`` (m, 3))."""
+    from ..core.quaternion import conjugate, multiply, to_rotation_vector
+
+    q = quats.reshape(-1, 4)
+    rel = to_rotation_vector(multiply(q, conjugate(q[:1])))
+    a = axes[np.flatnonzero(k)[0]]
+    return bool(np.linalg.norm(np.cross(rel, a), axis=-1).max() < 1e-6
+                and np.abs(np.cross(axes[k != 0], a)).max() < 1e-6)
+
+
+def _with_turns(ob, path: str, method: str, curve, frames: np.ndarray, evaluators, keyed: np.ndarray):
+    """(curve, note): ``curve`` turning as many whole extra times between keys as the Euler
+    or axis-angle keys play; ``curve`` itself when the keys never turn more than the short
+    way. Keys about one axis: ``core.turns.WithTurns`` (exactly the method applied to the
+    keyed angles). Keys about several axes: each segment with extra turns gets keys of
+    Blender's own playback in between (every piece turns less than ``SUB_TURN``), and the
+    method runs through all keys: smooth by construction, through every key, turning as
+    played."""
+    from ..core.quaternion import make_continuous
     from ..core.rotation_methods import rotation_curve as core_rotation_curve
     from ..core.turns import WithTurns, extra_turns
 
-    t = _segment_samples(frames, _samples_per_segment(euler))
-    playback = from_euler(np.stack([e(t) for e in evaluators], axis=-1), ob.rotation_mode)
+    t = _segment_samples(frames, _samples_per_segment(keyed))
+    playback = _playback_quats(ob, path, np.stack([e(t) for e in evaluators], axis=-1))
     k, axes = extra_turns(curve(t.ravel()).reshape(t.shape + (4,)), playback)
     if not k.any():
-        return curve
+        return curve, ""
     if method == "BSPLINE":
         raise SplineMotionError(
-            f"the Euler keys of {ob.name} turn more than half a turn between keys, which B-Spline cannot keep "
+            f"the keys of {ob.name} turn more than half a turn between keys, which B-Spline cannot keep "
             "(it passes near the keys, not through them): pick a method that passes through the keys, or turn "
             "on Shortest Turns")
-    return WithTurns(curve, frames, k, axes, lambda times, q: core_rotation_curve(method.lower(), times, q))
+    extra = int(np.abs(k).sum())
+    if _one_axis(playback, axes, k):
+        spun = WithTurns(curve, frames, k, axes, lambda times, q: core_rotation_curve(method.lower(), times, q))
+        return spun, f"kept {extra} whole turn(s) more than the short way between keys"
+    from ..core.quaternion import angle_between
+
+    turn = angle_between(playback[:, 1:], playback[:, :-1]).sum(axis=1)  # played turn per segment (m,)
+    pieces = np.where(k != 0, np.ceil(turn / SUB_TURN), 1).astype(int)
+    inner = np.concatenate([frames[i] + np.arange(1, n) / n * (frames[i + 1] - frames[i])
+                            for i, n in enumerate(pieces)] + [np.zeros(0)])
+    times = np.unique(np.concatenate([frames, inner]))
+    quats = make_continuous(_playback_quats(ob, path, np.stack([e(times) for e in evaluators], axis=-1)))
+    dense = rotation_curve(method, times, quats)
+    t2 = _segment_samples(times, _samples_per_segment(np.stack([e(times) for e in evaluators], axis=1)))
+    p2 = _playback_quats(ob, path, np.stack([e(t2) for e in evaluators], axis=-1))
+    if extra_turns(dense(t2.ravel()).reshape(t2.shape + (4,)), p2)[0].any():
+        raise SplineMotionError(f"the keys of {ob.name} spin about several axes too fast to follow; "
+                                "turn on Shortest Turns or add keys")
+    return dense, (f"kept {extra} whole turn(s) more than the short way between keys "
+                   f"({inner.size} in-between keys from Blender's playback)")
 
 
 def _plan(ob, opts) -> tuple[list[ChannelKeys], tuple[float, float], str]:
     from ..core.keyfit import euler_angle_error, quaternion_angle_error
     from ..core.rotation_curves import ConstantAngularSpeed
-    from ..core.turns import WithTurns
     from .read_keys import channel_evaluators, keyed_components, needed_components, rotation_keys, rotation_path
 
     check_editable(ob, opts.new_action)
@@ -104,20 +157,24 @@ def _plan(ob, opts) -> tuple[list[ChannelKeys], tuple[float, float], str]:
     f0, f1 = float(frames[0]), float(frames[-1])
     check_frame_span(f0, f1, "the keyed range")
     keyed = np.stack([e(frames) for e in evaluators], axis=1)  # channel values at the keys
-    keep_turns = path == "rotation_euler" and not getattr(opts, "shortest_turns", False)
+    keep_turns = path != "rotation_quaternion" and not getattr(opts, "shortest_turns", False)
     curve = rotation_curve(opts.method, frames, quats)
+    turns_note = ""
     if keep_turns:
-        curve = _with_turns(ob, opts.method, curve, frames, evaluators, keyed)
+        curve, turns_note = _with_turns(ob, path, opts.method, curve, frames, evaluators, keyed)
     if opts.constant_angular_speed:
         try:
             curve = ConstantAngularSpeed(curve)
         except ValueError as err:
             raise SplineMotionError(f"{ob.name}: {err}") from None
-    reference = keyed[0] if keep_turns else _first_key_value(ob, f0)
+    # axis-angle keys that never turn more than the short way are read as orientations only
+    keep_values = keep_turns and (path == "rotation_euler" or bool(turns_note))
+    reference = keyed[0] if keep_values else _first_key_value(ob, f0)
     # dense samples for continuity (less than pi / 8 between them), on the curve's own pieces
     dense = _segment_samples(np.asarray(curve.breakpoints, dtype=float),
                              _samples_per_segment(keyed) if keep_turns else 16).ravel()
-    hit_keys = keep_turns and not opts.constant_angular_speed
+    # Euler keys: the keyed values themselves (axis-angle: the keyed orientations, by construction)
+    hit_keys = keep_values and path == "rotation_euler" and not opts.constant_angular_speed
 
     def values(t):
         t = np.asarray(t, dtype=float)
@@ -166,9 +223,8 @@ def _plan(ob, opts) -> tuple[list[ChannelKeys], tuple[float, float], str]:
     names = COMPONENTS[path]
     if len(write) < size:
         note += f"; wrote {', '.join(str(names[i]) for i in write)} (the others do not change)"
-    turned = getattr(curve, "curve", curve)
-    if isinstance(turned, WithTurns):
-        note += f"; kept {int(np.abs(turned.turns).sum())} extra whole turn(s) between keys"
+    if turns_note:
+        note += "; " + turns_note
     return keys, (f0, f1), note
 
 

@@ -236,8 +236,8 @@ def rotation_props() -> dict:
         "shortest_turns": BoolProperty(
             name="Shortest Turns", description="Euler keys: turn the short way between keys, as after Blender's "
             "Discontinuity (Euler) Filter (a key 360 degrees off does not spin). Off: pass through each keyed "
-            "Euler value and turn as many times between keys as the keys say (wheels, turntables). Quaternion "
-            "and axis-angle keys always turn the short way",
+            "Euler value and turn as many times between keys as the keys say (wheels, turntables); axis-angle "
+            "keys too. Quaternion keys always turn the short way",
             default=False,
         ),
         "key_step": k["key_step"],

@@ -70,6 +70,13 @@ def rotation_values(quats: np.ndarray, mode: str, reference) -> tuple[str, np.nd
         return "rotation_euler", to_euler_sequence(quats, mode, compat=ref)
     q = make_continuous(quats)
     axis, angle = to_axis_angle(q, continuous=True)
-    if np.dot(axis[0], ref[1:]) >= 0:
-        angle = angle + 2 * np.pi * np.round((ref[0] - angle[0]) / (2 * np.pi))
+    turned = np.abs(np.sin(angle / 2)) > 1e-12  # the axis of a zero rotation carries nothing
+    if turned.any():
+        first = int(np.argmax(turned))
+        if np.dot(axis[first], ref[1:]) < 0:  # the reference's side of the axis
+            axis, angle = -axis, -angle
+        # zero rotations keep the axis of the turned sample before them (the first one's before it)
+        last = np.maximum.accumulate(np.where(turned, np.arange(turned.size), first))
+        axis = np.where(turned[:, None], axis, axis[last])
+    angle = angle + 2 * np.pi * np.round((ref[0] - angle[0]) / (2 * np.pi))
     return "rotation_axis_angle", np.column_stack([angle, axis])
