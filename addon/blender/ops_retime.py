@@ -181,34 +181,43 @@ def _plan(scene, ob, opts):
         def values(t):
             return world_to_location(ob, world_at(t), parents)
 
-        def slopes(t):
+        def slopes(t, side="right"):
+            """Slopes per frame; at a stretch end (a hold meets the motion: a corner) the
+            slope on ``side`` of it (0 on the hold's side)."""
             t = np.asarray(t, dtype=float)
-            d = curve.derivative(table.t(arc(t)))
+            s = arc(t)
+            d = curve.derivative(table.t(s))
+            size = np.linalg.norm(d, axis=-1, keepdims=True)
+            # where the path's own parameter stops (a flat F-curve end), its direction along the arc
+            ds = 1e-6 * table.length
+            chord = curve(table.t(np.minimum(s + ds, table.length))) - curve(table.t(np.maximum(s - ds, 0.0)))
+            d = np.where(size > 1e-9 * table.length, d, chord)
             unit = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-300)
-            seg = np.clip(np.searchsorted(f_edge, t, side="right") - 1, 0, len(rates) - 1)
-            rate = rates[seg]
-            rate[np.isin(t, f_edge[1:-1])] = 0.0  # where a hold meets a moving stretch: the hold keeps still
-            return np.linalg.solve(lin, (unit * rate[:, None]).T).T
+            seg = np.clip(np.searchsorted(f_edge, t, side=side) - 1, 0, len(rates) - 1)
+            return np.linalg.solve(lin, (unit * rates[seg][:, None]).T).T
 
         def world_error(fitted, exact):
             return np.linalg.norm((fitted - exact) @ lin.T, axis=-1)
 
         cand = np.unique(np.concatenate([np.arange(np.ceil(f0), np.floor(f1) + 1), f_edge]))
+        # the hold ends are always keys, with one-sided slopes there (a hold end is a corner)
         fit, more = fit_sparse(f0, f1, values, slopes, opts.tolerance_location, world_error, candidates=cand,
-                               what="location")
+                               what="location", required=f_edge,
+                               left_slopes=lambda t: slopes(t, "left"))
         warned = sparse_warning(opts, ob, fit, "motion", fit.max_error, "scene units")
-        times, loc, slope = fit.times, fit.values, fit.slopes
+        times, loc, slope, slope_in = fit.times, fit.values, fit.slopes, fit.slopes_left
         note = "; ".join([f"{len(fit)} sparse keys (max error {fit.max_error:.3g})", *more, *warned])
     else:
         times = np.unique(np.concatenate([whole_key_frames(f0, f1, opts.key_step), f_edge]))
-        loc, slope = world_to_location(ob, world_at(times), parent_matrices(scene, ob, times)), None
+        loc, slope, slope_in = world_to_location(ob, world_at(times), parent_matrices(scene, ob, times)), None, None
         note = f"{len(times)} keys"
     if holds:
         note += f"; kept {len(holds)} hold(s)"
     write = needed_components(keyed_components(ob, "location", 3), loc, np.array(ob.location, dtype=float))
     if len(write) < 3:
         note += f"; wrote location {', '.join('XYZ'[i] for i in write)} (the others do not change)"
-    keys = [ChannelKeys("location", i, times, loc[:, i], None if slope is None else slope[:, i]) for i in write]
+    keys = [ChannelKeys("location", i, times, loc[:, i], None if slope is None else slope[:, i],
+                        slopes_left=None if slope_in is None else slope_in[:, i]) for i in write]
     moving = rates[rates > 0]
     return keys, (f0, f1), table.length, (float(moving.min()), float(moving.max())), note
 

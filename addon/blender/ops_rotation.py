@@ -197,29 +197,37 @@ def _plan(ob, opts) -> tuple[list[ChannelKeys], tuple[float, float], str]:
             raise SplineMotionError(f"sparse rotation keys need {ob.name} in Quaternion or Euler rotation mode "
                                     "(not Axis Angle); change its mode or key every N frames")
 
-        def slopes(t):
+        def slopes(t, side=None):
+            """Central differences; at a key frame one-sided (``side`` "left", default
+            "right"): a Slerp turns a corner there."""
             t = np.asarray(t, dtype=float)
-            lo, hi = np.maximum(t - FD_STEP, f0), np.minimum(t + FD_STEP, f1)
+            at_key = np.isin(t, frames)
+            ahead = at_key & (side != "left") & (t < f1)
+            behind = at_key & ~ahead & (t > f0)
+            lo = np.where(ahead, t, np.maximum(t - FD_STEP, f0))
+            hi = np.where(behind, t, np.minimum(t + FD_STEP, f1))
             v = values(np.concatenate([lo, hi]))
             return (v[t.size:] - v[: t.size]) / (hi - lo)[:, None]
 
         err = quaternion_angle_error if path == "rotation_quaternion" else euler_angle_error(ob.rotation_mode)
         # keys may sit at the original key frames too
         cand = np.unique(np.concatenate([np.arange(np.ceil(f0), np.floor(f1) + 1), frames]))
+        # the key frames are always keys (on or off whole frames), with one-sided slopes there
         fit, more = fit_sparse(f0, f1, values, slopes, opts.tolerance_rotation, err, candidates=cand,
-                               what="rotation")
+                               what="rotation", required=frames, left_slopes=lambda t: slopes(t, "left"))
         warned = sparse_warning(opts, ob, fit, "rotation", np.degrees(fit.max_error), "degrees")
-        times, vals, slope = fit.times, fit.values, fit.slopes
+        times, vals, slope, slope_in = fit.times, fit.values, fit.slopes, fit.slopes_left
         note = "; ".join([f"{len(fit)} sparse keys (max error {np.degrees(fit.max_error):.3g} deg)", *more, *warned])
     else:
         times = whole_key_frames(f0, f1, opts.key_step)
         if not opts.constant_angular_speed:  # hit every key at its own frame, subframe keys included
             times = np.unique(np.concatenate([times, frames]))
-        vals, slope = values(times), None
+        vals, slope, slope_in = values(times), None, None
         note = f"{len(times)} keys"
     static = np.array(getattr(ob, path), dtype=float)
     write = needed_components(keyed_components(ob, path, size), vals, static)
-    keys = [ChannelKeys(path, i, times, vals[:, i], None if slope is None else slope[:, i]) for i in write]
+    keys = [ChannelKeys(path, i, times, vals[:, i], None if slope is None else slope[:, i],
+                        slopes_left=None if slope_in is None else slope_in[:, i]) for i in write]
     names = COMPONENTS[path]
     if len(write) < size:
         note += f"; wrote {', '.join(str(names[i]) for i in write)} (the others do not change)"

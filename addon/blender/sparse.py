@@ -4,14 +4,25 @@ never more keys than frames, and notes for the report)."""
 from __future__ import annotations
 
 
-def fit_sparse(f0: float, f1: float, values, slopes, tol: float, error_fn=None, candidates=None, what: str = "keys"):
+def fit_sparse(f0: float, f1: float, values, slopes, tol: float, error_fn=None, candidates=None, what: str = "keys",
+               required=None, left_slopes=None):
     """Sparse keys within ``tol`` (``core.keyfit.fit_keys``) on whole frames (and
-    ``candidates``): never more keys than frames. Where the motion turns too fast for
-    that (a sharp corner), there is a key on every frame and the fit says its largest
-    error between frames. Returns (FittedKeys, notes for the report)."""
+    ``candidates``): never more keys than frames plus ``required``. ``required``: frames
+    that are always keys (original key frames, hold ends, on or off whole frames), with
+    the incoming slope ``left_slopes(times)`` on their left handle (default ``slopes``).
+    Where the motion turns too fast for the frames (a sharp corner), there is a key on
+    every frame and the fit says its largest error between frames. Returns (FittedKeys,
+    notes for the report)."""
+    import numpy as np
+
     from ..core.keyfit import fit_keys
 
-    fit = fit_keys(f0, f1, values, slopes, tol, error_fn=error_fn, candidates=candidates)
+    breaks = None
+    if required is not None:
+        req = np.unique(np.asarray(required, dtype=float))
+        breaks = req[(req > f0) & (req < f1)]
+    fit = fit_keys(f0, f1, values, slopes, tol, error_fn=error_fn, candidates=candidates, breaks=breaks,
+                   left_slope_fn=left_slopes)
     notes = []
     if not fit.within_tolerance:
         notes.append(f"{what} has a key on every frame where the tolerance {tol:.3g} cannot be met; the largest "

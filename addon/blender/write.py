@@ -87,12 +87,15 @@ class ChannelKeys:
     values: np.ndarray
     slopes: np.ndarray | None = None
     group: str = TRANSFORM_GROUP
+    slopes_left: np.ndarray | None = None  # (n,) incoming slopes where they differ (a corner); None: ``slopes``
 
     def __post_init__(self):
         self.frames = np.asarray(self.frames, dtype=float).reshape(-1)
         self.values = np.asarray(self.values, dtype=float).reshape(-1)
         if self.slopes is not None:
             self.slopes = np.asarray(self.slopes, dtype=float).reshape(-1)
+        if self.slopes_left is not None:
+            self.slopes_left = np.asarray(self.slopes_left, dtype=float).reshape(-1)
 
 
 @dataclass
@@ -185,17 +188,20 @@ _DEFAULT_FIELDS = frozenset(("easing", "back", "amplitude", "period", "select_co
                              "select_left_handle", "select_right_handle"))
 
 
-def hermite_handles(frames: np.ndarray, values: np.ndarray, slopes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def hermite_handles(frames: np.ndarray, values: np.ndarray, slopes: np.ndarray,
+                    slopes_left: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """FREE handles (n, 2) at a third of the key spacing: each Bezier segment is then
-    the cubic Hermite in time through the values with the given slopes. End handles
-    mirror the inner spacing (one key: a third of a frame)."""
+    the cubic Hermite in time through the values with the given slopes (the left
+    handles with ``slopes_left`` when given: corners). End handles mirror the inner
+    spacing (one key: a third of a frame)."""
     frames = np.asarray(frames, dtype=float)
     gaps = np.diff(frames)
     if gaps.size == 0:
         gaps = np.array([1.0])
     left_gap = np.concatenate([gaps[:1], gaps])[: frames.size] / 3.0
     right_gap = np.concatenate([gaps, gaps[-1:]])[: frames.size] / 3.0
-    left = np.stack([frames - left_gap, values - slopes * left_gap], axis=-1)
+    incoming = slopes if slopes_left is None else slopes_left
+    left = np.stack([frames - left_gap, values - incoming * left_gap], axis=-1)
     right = np.stack([frames + right_gap, values + slopes * right_gap], axis=-1)
     return left, right
 
@@ -210,7 +216,7 @@ def _new_rows(ck: ChannelKeys, enums: dict) -> dict[str, np.ndarray]:
         left = right = co  # placeholders: fc.update() computes the automatic handles
     else:
         kind, interp = enums["FREE"], enums["BEZIER"]
-        left, right = hermite_handles(ck.frames, ck.values, ck.slopes)
+        left, right = hermite_handles(ck.frames, ck.values, ck.slopes, ck.slopes_left)
     return {
         "co": co, "handle_left": left, "handle_right": right,
         "interpolation": np.full(nn, interp, np.int32),

@@ -559,6 +559,9 @@ def fit_keys(
             f"{np.abs(exact[i]).max():.3g} in size: F-curves cannot hold them closer; raise tol (or give margin)"
         )
     prob.room = room
+    # keys are candidates, so never more keys than candidates: two next to each other may be keys
+    # (a key at 2 after an off-frame one at 1.5)
+    min_spacing = min(min_spacing, float(np.diff(cand).min()))
     keys, seg_err = _solve(prob, fixed, tol, min_spacing)
 
 

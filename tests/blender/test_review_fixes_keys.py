@@ -32,8 +32,14 @@ def world_quats(scene, ob, frames) -> np.ndarray:
 
 def step_angles(q: np.ndarray) -> np.ndarray:
     """Angles (n - 1,) between consecutive unit quaternions (radians)."""
-    w = np.abs(np.einsum("ij,ij->i", q[:-1], q[1:]))
-    return 2 * np.arccos(np.clip(w, -1.0, 1.0))
+    return pair_angles(q[:-1], q[1:])
+
+
+def pair_angles(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Angles (n,) between unit quaternions a, b (n, 4): 4 atan2(|a - b|, |a + b|) on the
+    same hemisphere (acos loses small angles)."""
+    b = np.where((np.einsum("ij,ij->i", a, b) < 0)[:, None], -b, b)
+    return 4 * np.arctan2(np.linalg.norm(a - b, axis=1), np.linalg.norm(a + b, axis=1))
 
 
 def angular_velocity(q: np.ndarray) -> np.ndarray:
@@ -114,3 +120,93 @@ def test_spin_about_two_axes_smooth_at_keys(scene, method):
         fc = chans.find("rotation_euler", index=i)
         got = np.array([fc.evaluate(f) for f in frames])
         np.testing.assert_allclose(got, np.radians(vals), atol=1e-5)
+
+
+def loc_ob(scene, keys):
+    """An empty keyed on location at (frame, (x, y, z)) keys."""
+    bpy.ops.object.empty_add()
+    ob = bpy.context.active_object
+    for f, v in keys:
+        ob.location = v
+        ob.keyframe_insert("location", frame=f)
+    return ob
+
+
+def world_locs(scene, ob, frames) -> np.ndarray:
+    out = []
+    for t in frames:
+        whole = int(math.floor(t))
+        scene.frame_set(whole, subframe=float(t - whole))
+        out.append(np.array(ob.matrix_world.translation, dtype=float))
+    return np.array(out)
+
+
+def test_sparse_slerp_keeps_an_off_frame_key(scene):
+    """Slerp, sparse keys, a quaternion key at 15.5: the result passes through it (was 1.70 degrees off)."""
+    from mathutils import Quaternion
+
+    ks = [Quaternion(), Quaternion((0, 0, 1), 2.0), Quaternion((1, 1, 0), 2.5), Quaternion((0, 1, 1), 1.0)]
+    frames = [1, 15.5, 33, 60]
+    bpy.ops.object.empty_add()
+    ob = bpy.context.active_object
+    ob.rotation_mode = "QUATERNION"
+    for f, q in zip(frames, ks):
+        ob.rotation_quaternion = q
+        ob.keyframe_insert("rotation_quaternion", frame=f)
+    assert bpy.ops.spline_motion.smooth_rotation(method="SLERP", key_mode="SPARSE") == {"FINISHED"}
+    got = world_quats(scene, ob, frames)
+    want = np.array([list(q.normalized()) for q in ks])
+    off = pair_angles(got, want)
+    assert np.degrees(off).max() < 1e-3
+    n = len(anim.channels(ob).find("rotation_quaternion", 0).keyframe_points)
+    assert n <= 60 + 1  # whole frames 1..60 plus the off-frame key
+
+
+@pytest.mark.parametrize("frames", [(1.5, 20, 40, 60), (1.5, 20.25, 40.75, 60.5)])
+def test_retime_sparse_fcurve_path_off_frame_ends(scene, frames):
+    """Retime (F-Curves path), sparse keys, range ends off whole frames: within the tolerance of
+    the every-frame result at every whole frame (was 0.0435 off at frame 2)."""
+    places = [(0, 0, 0), (3, 1, 0), (5, 4, 0), (9, 4, 2)]
+    whole = np.arange(math.ceil(frames[0]), math.floor(frames[-1]) + 1)
+    ob = loc_ob(scene, zip(frames, places))
+    assert bpy.ops.spline_motion.retime_motion(path_source="FCURVES", key_mode="EVERY") == {"FINISHED"}
+    ref = world_locs(scene, ob, whole)
+    bpy.data.objects.remove(ob)
+    ob = loc_ob(scene, zip(frames, places))
+    tol = 1e-4
+    assert bpy.ops.spline_motion.retime_motion(path_source="FCURVES", key_mode="SPARSE",
+                                               tolerance_location=tol) == {"FINISHED"}
+    err = np.linalg.norm(world_locs(scene, ob, whole) - ref, axis=1)
+    assert err.max() < 1.2 * tol
+
+
+def test_retime_sparse_off_frame_hold_is_keyed(scene):
+    """A hold starting at 30.25 stays exactly at its place from 30.25 (was 0.0195 off at 30.5)."""
+    keys = [(1.5, (0, 0, 0)), (10.5, (0, 0, 0)), (30.25, (5, 2, 0)), (40.75, (5, 2, 0)), (50.5, (8, 0, 0))]
+    ob = loc_ob(scene, keys)
+    assert bpy.ops.spline_motion.retime_motion(key_mode="SPARSE") == {"FINISHED"}
+    held = world_locs(scene, ob, np.arange(30.25, 40.76, 0.25))
+    assert np.abs(held - [5, 2, 0]).max() < 1e-5
+    kf = [k.co[0] for k in anim.channels(ob).find("location", 0).keyframe_points]
+    assert any(abs(f - 30.25) < 1e-6 for f in kf) and any(abs(f - 40.75) < 1e-6 for f in kf)
+
+
+def test_retime_sparse_leaves_a_hold_at_speed(scene):
+    """Hold 1-10 then 0.2 units/frame: the key at 10 has a flat left and a 0.2 right handle;
+    the sparse result follows the every-frame result within the tolerance (was 0.029 off)."""
+    keys = [(1, (0, 0, 0)), (10, (0, 0, 0)), (40, (6, 0, 0))]
+    fr = np.arange(1, 40.01, 0.25)
+    ob = loc_ob(scene, keys)
+    assert bpy.ops.spline_motion.retime_motion(key_mode="EVERY") == {"FINISHED"}
+    ref = world_locs(scene, ob, np.arange(1, 41))
+    bpy.data.objects.remove(ob)
+    ob = loc_ob(scene, keys)
+    assert bpy.ops.spline_motion.retime_motion(key_mode="SPARSE", tolerance_location=1e-4) == {"FINISHED"}
+    got = world_locs(scene, ob, fr)
+    np.testing.assert_allclose(got[:, 0], np.where(fr < 10, 0.0, 0.2 * (fr - 10)), atol=1.2e-4)
+    assert np.abs(world_locs(scene, ob, np.arange(1, 41)) - ref).max() < 1.2e-4
+    fc = anim.channels(ob).find("location", 0)
+    k10 = [k for k in fc.keyframe_points if abs(k.co[0] - 10) < 1e-6][0]
+    left = (k10.co[1] - k10.handle_left[1]) / (k10.co[0] - k10.handle_left[0])
+    right = (k10.handle_right[1] - k10.co[1]) / (k10.handle_right[0] - k10.co[0])
+    assert abs(left) < 1e-6 and right == pytest.approx(0.2, abs=1e-4)
