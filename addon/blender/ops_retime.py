@@ -128,6 +128,21 @@ def stretches(frames: np.ndarray, world: np.ndarray, keep_holds: bool) -> tuple[
     return hold, np.flatnonzero(edge)
 
 
+def _check_parent_holds(ob, frames: np.ndarray, local: np.ndarray, hold: np.ndarray) -> None:
+    """Refuse keys in a row at the same place in the parent's space (a hold, as the animator
+    keyed it) that a moving parent carries apart in the world (``hold`` (k - 1,): the world
+    holds): Retime Motion works in the world, where that is not a hold."""
+    size = max(float(np.ptp(local, axis=0).max()), 1.0)
+    same = np.linalg.norm(np.diff(local, axis=0), axis=1) <= HOLD_TOL * size
+    bad = np.flatnonzero(same & ~hold)
+    if bad.size:
+        i = int(bad[0])
+        raise SplineMotionError(
+            f"{ob.name} holds still in its parent's space from frame {frames[i]:g} to {frames[i + 1]:g}, but the "
+            "parent moves, so it is no hold in the world, where Retime Motion works; turn off Keep Holds to re-time "
+            "through it at constant world speed")
+
+
 def _plan(scene, ob, opts):
     from ..core import CatmullRom
     from ..core.arclength import ArcLengthTable
@@ -146,6 +161,8 @@ def _plan(scene, ob, opts):
         raise SplineMotionError(f"sparse keys need {ob.name}'s parent to stand still; key every N frames instead")
     world_keys = location_to_world(ob, local, parent_matrices(scene, ob, frames))
     hold, edges = stretches(frames, world_keys, getattr(opts, "keep_holds", True))
+    if not static and getattr(opts, "keep_holds", True):
+        _check_parent_holds(ob, frames, local, hold)
     if opts.path_source == "FCURVES":
         if not static:
             raise SplineMotionError(f"the F-curve path of {ob.name} needs a parent that stands still; "

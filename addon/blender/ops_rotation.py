@@ -72,14 +72,11 @@ def _playback_quats(ob, path: str, values: np.ndarray) -> np.ndarray:
     """Quaternions (..., 4) Blender plays for Euler or axis-angle channel values (..., 3 or 4)
     (an axis-angle axis is normalized; a zero axis is the identity, as in Blender)."""
     from ..core.euler import from_euler
+    from .read_keys import axis_angle_to_quaternion
 
     if path == "rotation_euler":
         return from_euler(values, ob.rotation_mode)
-    angle, axis = values[..., 0], values[..., 1:]
-    size = np.linalg.norm(axis, axis=-1)
-    unit = axis / np.where(size > 0, size, 1.0)[..., None]
-    half = np.where(size > 0, angle, 0.0) / 2.0
-    return np.concatenate([np.cos(half)[..., None], np.sin(half)[..., None] * unit], axis=-1)
+    return axis_angle_to_quaternion(values)
 
 
 SUB_TURN = np.pi / 4  # radians: a segment with extra turns about several axes is cut into pieces turning less
@@ -141,6 +138,41 @@ def _with_turns(ob, path: str, method: str, curve, frames: np.ndarray, evaluator
                    f"({inner.size} in-between keys from Blender's playback)")
 
 
+_ROTATION_KINDS = {"rotation_euler": "Euler", "rotation_quaternion": "quaternion", "rotation_axis_angle": "axis-angle"}
+
+
+def _check_keys_kind(ob, path: str, keep_turns: bool) -> None:
+    """Refuse keys of another rotation mode than the object's (its mode was changed after
+    keying), and stepped (Constant) keys more than half a turn apart when turns should be
+    kept (stepped keys play no rotation between them, so no turns either)."""
+    from . import anim
+    from .read_keys import CONSTANT
+
+    chans = anim.channels(ob)
+    if chans is None:
+        return
+    mine = [fc for fc in chans if fc.data_path == path]
+    if not mine:
+        other = sorted({_ROTATION_KINDS[fc.data_path] for fc in chans if fc.data_path in _ROTATION_KINDS})
+        if other:
+            raise SplineMotionError(
+                f"{ob.name} has {' and '.join(other)} rotation keys, but its Rotation Mode was changed to "
+                f"{ob.rotation_mode.replace('_', ' ').title()}: set the mode back, or key the rotation in this mode")
+        return
+    if not keep_turns:
+        return
+    for fc in mine:
+        ipo = np.empty(len(fc.keyframe_points), dtype=np.int32)
+        fc.keyframe_points.foreach_get("interpolation", ipo)
+        co = np.empty(2 * len(fc.keyframe_points), dtype=np.float32)
+        fc.keyframe_points.foreach_get("co", co)
+        if ((ipo[:-1] == CONSTANT) & (np.abs(np.diff(co[1::2].astype(float))) > np.pi)).any():
+            raise SplineMotionError(
+                f"{ob.name} has stepped (Constant) rotation keys: they jump from key to key with no rotation between "
+                "them, so there are no turns to keep; turn on Shortest Turns to smooth through the keyed "
+                "orientations the short way (or make the keys Bezier or Linear)")
+
+
 def _plan(ob, opts) -> tuple[list[ChannelKeys], tuple[float, float], str]:
     from ..core.keyfit import euler_angle_error, quaternion_angle_error
     from ..core.rotation_curves import ConstantAngularSpeed
@@ -148,6 +180,7 @@ def _plan(ob, opts) -> tuple[list[ChannelKeys], tuple[float, float], str]:
 
     check_editable(ob, opts.new_action)
     path, size = rotation_path(ob)
+    _check_keys_kind(ob, path, path != "rotation_quaternion" and not getattr(opts, "shortest_turns", False))
     evaluators = channel_evaluators(ob, path, size)
     frames, quats = rotation_keys(ob)
     frames = np.asarray(frames, dtype=float)
@@ -214,7 +247,8 @@ def _plan(ob, opts) -> tuple[list[ChannelKeys], tuple[float, float], str]:
         cand = np.unique(np.concatenate([np.arange(np.ceil(f0), np.floor(f1) + 1), frames]))
         # the key frames are always keys (on or off whole frames), with one-sided slopes there
         fit, more = fit_sparse(f0, f1, values, slopes, opts.tolerance_rotation, err, candidates=cand,
-                               what="rotation", required=frames, left_slopes=lambda t: slopes(t, "left"))
+                               what="rotation", required=frames, left_slopes=lambda t: slopes(t, "left"),
+                               scale=180.0 / np.pi, unit="degrees")
         warned = sparse_warning(opts, ob, fit, "rotation", np.degrees(fit.max_error), "degrees")
         times, vals, slope, slope_in = fit.times, fit.values, fit.slopes, fit.slopes_left
         note = "; ".join([f"{len(fit)} sparse keys (max error {np.degrees(fit.max_error):.3g} deg)", *more, *warned])

@@ -5,14 +5,15 @@ from __future__ import annotations
 
 
 def fit_sparse(f0: float, f1: float, values, slopes, tol: float, error_fn=None, candidates=None, what: str = "keys",
-               required=None, left_slopes=None):
+               required=None, left_slopes=None, scale: float = 1.0, unit: str = ""):
     """Sparse keys within ``tol`` (``core.keyfit.fit_keys``) on whole frames (and
     ``candidates``): never more keys than frames plus ``required``. ``required``: frames
     that are always keys (original key frames, hold ends, on or off whole frames), with
     the incoming slope ``left_slopes(times)`` on their left handle (default ``slopes``).
     Where the motion turns too fast for the frames (a sharp corner), there is a key on
     every frame and the fit says its largest error between frames. Returns (FittedKeys,
-    notes for the report)."""
+    notes for the report, with tolerance and error times ``scale`` in ``unit``, e.g. degrees
+    for radians)."""
     import numpy as np
 
     from ..core.keyfit import fit_keys
@@ -25,6 +26,7 @@ def fit_sparse(f0: float, f1: float, values, slopes, tol: float, error_fn=None, 
                    left_slope_fn=left_slopes)
     notes = []
     if not fit.within_tolerance:
-        notes.append(f"{what} has a key on every frame where the tolerance {tol:.3g} cannot be met; the largest "
-                     f"error between frames is {fit.max_error:.3g}")
+        u = f" {unit}" if unit else ""
+        notes.append(f"{what} has a key on every frame where the tolerance {tol * scale:.3g}{u} cannot be met; the "
+                     f"largest error between frames is {fit.max_error * scale:.3g}{u}")
     return fit, notes

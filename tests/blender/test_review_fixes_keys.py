@@ -210,3 +210,72 @@ def test_retime_sparse_leaves_a_hold_at_speed(scene):
     left = (k10.co[1] - k10.handle_left[1]) / (k10.co[0] - k10.handle_left[0])
     right = (k10.handle_right[1] - k10.co[1]) / (k10.handle_right[0] - k10.co[0])
     assert abs(left) < 1e-6 and right == pytest.approx(0.2, abs=1e-4)
+
+
+def euler_spin(scene, degrees, interpolation="BEZIER"):
+    bpy.ops.mesh.primitive_cube_add()
+    ob = bpy.context.active_object
+    for f, d in zip((1, 25, 49), degrees):
+        ob.rotation_euler = (0.0, 0.0, math.radians(d))
+        ob.keyframe_insert("rotation_euler", frame=f)
+    for fc in anim.channels(ob):
+        for kp in fc.keyframe_points:
+            kp.interpolation = interpolation
+    return ob
+
+
+def test_stepped_euler_keys_are_refused_clearly(scene):
+    """Stepped Euler keys 0 -> 360 -> 720 play no rotation between keys: refused, saying so, keys kept."""
+    ob = euler_spin(scene, (0, 360, 720), "CONSTANT")
+    with pytest.raises(RuntimeError, match="stepped \\(Constant\\) rotation keys"):
+        bpy.ops.spline_motion.smooth_rotation()
+    assert len(anim.channels(ob).find("rotation_euler", 2).keyframe_points) == 3
+
+
+def test_euler_keys_after_a_mode_change_are_refused_clearly(scene):
+    """Euler keys on an object switched to Quaternion mode: the message names both."""
+    ob = euler_spin(scene, (0, 90, 180))
+    ob.rotation_mode = "QUATERNION"
+    with pytest.raises(RuntimeError, match="Euler rotation keys, but its Rotation Mode was changed to Quaternion"):
+        bpy.ops.spline_motion.smooth_rotation()
+
+
+def test_sparse_rotation_note_in_degrees():
+    """The sparse fit's note for rotation gives its tolerance and error in degrees."""
+    from addon.blender.sparse import fit_sparse
+
+    def values(t):
+        return np.sin(3.0 * np.asarray(t))[:, None]
+
+    def slopes(t):
+        return 3.0 * np.cos(3.0 * np.asarray(t))[:, None]
+
+    tol = math.radians(0.01)
+    fit, notes = fit_sparse(0.0, 10.0, values, slopes, tol, what="rotation", scale=180 / math.pi, unit="degrees")
+    assert not fit.within_tolerance
+    assert f"tolerance {0.01:.3g} degrees" in notes[0]
+    assert f"{math.degrees(fit.max_error):.3g} degrees" in notes[0]
+
+
+def test_hold_under_a_rotating_parent_is_refused_clearly(scene):
+    """Keys at the same local place (30, 45) under a turning parent: Keep Holds refuses (the
+    world path does not hold there), keys kept; Keep Holds off re-times through it."""
+    bpy.ops.mesh.primitive_cylinder_add()
+    parent = bpy.context.active_object
+    parent.keyframe_insert("rotation_euler", frame=1)
+    parent.rotation_euler[2] = math.radians(120)
+    parent.keyframe_insert("rotation_euler", frame=80)
+    ob = loc_ob(scene, [(1, (0, 0, 0)), (10, (0, 0, 0)), (25, (4, 1, 0)), (30, (6, 3, 0)), (45, (6, 3, 0)),
+                        (60, (8, 0, 1)), (80, (10, 2, 0))])
+    bpy.ops.object.select_all(action="DESELECT")
+    ob.select_set(True)
+    parent.select_set(True)
+    bpy.context.view_layer.objects.active = parent
+    bpy.ops.object.parent_set(type="OBJECT", keep_transform=False)
+    bpy.ops.object.select_all(action="DESELECT")
+    ob.select_set(True)
+    bpy.context.view_layer.objects.active = ob
+    with pytest.raises(RuntimeError, match="holds still in its parent's space from frame 30 to 45"):
+        bpy.ops.spline_motion.retime_motion()
+    assert len(anim.channels(ob).find("location", 0).keyframe_points) == 7
+    assert bpy.ops.spline_motion.retime_motion(keep_holds=False) == {"FINISHED"}
