@@ -136,6 +136,21 @@ def stretches(frames: np.ndarray, world: np.ndarray, keep_holds: bool) -> tuple[
     return hold, np.flatnonzero(edge)
 
 
+def _check_parent_holds(name: str, frames: np.ndarray, local: np.ndarray, hold: np.ndarray) -> None:
+    """Refuse keys in a row at the same place in the parent's space (a hold, as the animator
+    keyed it) that a moving parent carries apart in the world (``hold`` (k - 1,): the world
+    holds): Retime Motion works in the world, where that is not a hold."""
+    size = max(float(np.ptp(local, axis=0).max()), 1.0)
+    same = np.linalg.norm(np.diff(local, axis=0), axis=1) <= HOLD_TOL * size
+    bad = np.flatnonzero(same & ~hold)
+    if bad.size:
+        i = int(bad[0])
+        raise SplineMotionError(
+            f"{name} holds still in its parent's space from frame {frames[i]:g} to {frames[i + 1]:g}, but the "
+            "parent moves, so it is no hold in the world, where Retime Motion works; turn off Keep Holds to re-time "
+            "through it at constant world speed")
+
+
 def _plan(scene, owner, opts):
     """The location keys to write for ``owner`` (an object, or a pose bone whose channels
     are F-curves of its armature), its keyed range, length, speeds and report."""
@@ -163,6 +178,8 @@ def _plan(scene, owner, opts):
         raise SplineMotionError(f"sparse keys need {name}'s parent to stand still; key every N frames instead")
     world_keys = to_world(owner, local, owner_maps(scene, owner, frames))
     hold, edges = stretches(frames, world_keys, getattr(opts, "keep_holds", True))
+    if not static and getattr(opts, "keep_holds", True):
+        _check_parent_holds(name, frames, local, hold)
     if opts.path_source == "FCURVES":
         if not static:
             raise SplineMotionError(f"the F-curve path of {name} needs a parent that stands still; "
@@ -198,27 +215,35 @@ def _plan(scene, owner, opts):
         def values(t):
             return to_location(owner, world_at(t), parents)
 
-        def slopes(t):
+        def slopes(t, side="right"):
+            """Slopes per frame; at a stretch end (a hold meets the motion: a corner) the
+            slope on ``side`` of it (0 on the hold's side)."""
             t = np.asarray(t, dtype=float)
-            d = curve.derivative(table.t(arc(t)))
+            s = arc(t)
+            d = curve.derivative(table.t(s))
+            size = np.linalg.norm(d, axis=-1, keepdims=True)
+            # where the path's own parameter stops (a flat F-curve end), its direction along the arc
+            ds = 1e-6 * table.length
+            chord = curve(table.t(np.minimum(s + ds, table.length))) - curve(table.t(np.maximum(s - ds, 0.0)))
+            d = np.where(size > 1e-9 * table.length, d, chord)
             unit = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-300)
-            seg = np.clip(np.searchsorted(f_edge, t, side="right") - 1, 0, len(rates) - 1)
-            rate = rates[seg]
-            rate[np.isin(t, f_edge[1:-1])] = 0.0  # where a hold meets a moving stretch: the hold keeps still
-            return np.linalg.solve(lin, (unit * rate[:, None]).T).T
+            seg = np.clip(np.searchsorted(f_edge, t, side=side) - 1, 0, len(rates) - 1)
+            return np.linalg.solve(lin, (unit * rates[seg][:, None]).T).T
 
         def world_error(fitted, exact):
             return np.linalg.norm((fitted - exact) @ lin.T, axis=-1)
 
         cand = np.unique(np.concatenate([np.arange(np.ceil(f0), np.floor(f1) + 1), f_edge]))
+        # the hold ends are always keys, with one-sided slopes there (a hold end is a corner)
         fit, more = fit_sparse(f0, f1, values, slopes, opts.tolerance_location, world_error, candidates=cand,
-                               what="location")
+                               what="location", required=f_edge,
+                               left_slopes=lambda t: slopes(t, "left"))
         warned = sparse_warning(opts, owner, fit, "motion", fit.max_error, "scene units")
-        times, loc, slope = fit.times, fit.values, fit.slopes
+        times, loc, slope, slope_in = fit.times, fit.values, fit.slopes, fit.slopes_left
         note = "; ".join([f"{len(fit)} sparse keys (max error {fit.max_error:.3g})", *more, *warned])
     else:
         times = np.unique(np.concatenate([whole_key_frames(f0, f1, opts.key_step), f_edge]))
-        loc, slope = to_location(owner, world_at(times), owner_maps(scene, owner, times)), None
+        loc, slope, slope_in = to_location(owner, world_at(times), owner_maps(scene, owner, times)), None, None
         note = f"{len(times)} keys"
     if holds:
         note += f"; kept {len(holds)} hold(s)"
@@ -226,7 +251,8 @@ def _plan(scene, owner, opts):
     if len(write) < 3:
         note += f"; wrote location {', '.join('XYZ'[i] for i in write)} (the others do not change)"
     group = channel_group(owner, TRANSFORM_GROUP)
-    keys = [ChannelKeys(lpath, i, times, loc[:, i], None if slope is None else slope[:, i], group) for i in write]
+    keys = [ChannelKeys(lpath, i, times, loc[:, i], None if slope is None else slope[:, i], group,
+                        slopes_left=None if slope_in is None else slope_in[:, i]) for i in write]
     moving = rates[rates > 0]
     return keys, (f0, f1), table.length, (float(moving.min()), float(moving.max())), note
 

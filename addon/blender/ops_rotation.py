@@ -7,7 +7,8 @@ Keys are read as orientations (``read_keys.rotation_keys``: any rotation mode, m
 hemisphere-consistent), so a quaternion key stored as -q turns the short way. Euler
 keys are the animator's values: by default the result passes through each keyed Euler
 value at its key and turns as many whole times between keys as the keys play
-(``core.turns``); ``shortest_turns`` turns the short way instead (Blender's
+(``core.turns``; keys about several axes: in-between keys from the playback); axis-angle
+keys keep their played turns too; ``shortest_turns`` turns the short way instead (Blender's
 Discontinuity (Euler) Filter, then smooth). By default the spline passes through every
 key at its frame. Components without keys keep their value and are written back only
 when the result moves them.
@@ -68,25 +69,112 @@ def _samples_per_segment(euler: np.ndarray) -> int:
     return int(min(16 + np.ceil(8.0 * widest / np.pi), 4096))
 
 
-def _with_turns(owner, method: str, curve, frames: np.ndarray, evaluators, euler: np.ndarray):
-    """``curve`` with the whole extra turns that the Euler keys of ``owner`` (an object
-    or a pose bone) play between keys (``core.turns``); ``curve`` itself when the keys
-    turn less than that."""
+def _playback_quats(owner, path: str, values: np.ndarray) -> np.ndarray:
+    """Quaternions (..., 4) Blender plays for Euler or axis-angle channel values (..., 3 or 4)
+    (an axis-angle axis is normalized; a zero axis is the identity, as in Blender)."""
     from ..core.euler import from_euler
+    from .read_keys import axis_angle_to_quaternion
+
+    if path == "rotation_euler":
+        return from_euler(values, owner.rotation_mode)
+    return axis_angle_to_quaternion(values)
+
+
+SUB_TURN = np.pi / 4  # radians: a segment with extra turns about several axes is cut into pieces turning less
+
+
+def _one_axis(quats: np.ndarray, axes: np.ndarray, k: np.ndarray) -> bool:
+    """True when every orientation (..., 4) is the first one turned about one fixed world
+    axis, and that axis is the one the extra turns ``k`` (m,) spin about (``axes`` (m, 3))."""
+    from ..core.quaternion import conjugate, multiply, to_rotation_vector
+
+    q = quats.reshape(-1, 4)
+    rel = to_rotation_vector(multiply(q, conjugate(q[:1])))
+    a = axes[np.flatnonzero(k)[0]]
+    return bool(np.linalg.norm(np.cross(rel, a), axis=-1).max() < 1e-6
+                and np.abs(np.cross(axes[k != 0], a)).max() < 1e-6)
+
+
+def _with_turns(owner, path: str, method: str, curve, frames: np.ndarray, evaluators, keyed: np.ndarray):
+    """(curve, note): ``curve`` turning as many whole extra times between keys as the Euler
+    or axis-angle keys play; ``curve`` itself when the keys never turn more than the short
+    way. Keys about one axis: ``core.turns.WithTurns`` (exactly the method applied to the
+    keyed angles). Keys about several axes: each segment with extra turns gets keys of
+    Blender's own playback in between (every piece turns less than ``SUB_TURN``), and the
+    method runs through all keys: smooth by construction, through every key, turning as
+    played."""
+    from ..core.quaternion import make_continuous
     from ..core.rotation_methods import rotation_curve as core_rotation_curve
     from ..core.turns import WithTurns, extra_turns
 
-    t = _segment_samples(frames, _samples_per_segment(euler))
-    playback = from_euler(np.stack([e(t) for e in evaluators], axis=-1), owner.rotation_mode)
+    t = _segment_samples(frames, _samples_per_segment(keyed))
+    playback = _playback_quats(owner, path, np.stack([e(t) for e in evaluators], axis=-1))
     k, axes = extra_turns(curve(t.ravel()).reshape(t.shape + (4,)), playback)
     if not k.any():
-        return curve
+        return curve, ""
     if method == "BSPLINE":
         raise SplineMotionError(
-            f"the Euler keys of {label(owner)} turn more than half a turn between keys, which B-Spline cannot keep "
+            f"the keys of {label(owner)} turn more than half a turn between keys, which B-Spline cannot keep "
             "(it passes near the keys, not through them): pick a method that passes through the keys, or turn "
             "on Shortest Turns")
-    return WithTurns(curve, frames, k, axes, lambda times, q: core_rotation_curve(method.lower(), times, q))
+    extra = int(np.abs(k).sum())
+    if _one_axis(playback, axes, k):
+        spun = WithTurns(curve, frames, k, axes, lambda times, q: core_rotation_curve(method.lower(), times, q))
+        return spun, f"kept {extra} whole turn(s) more than the short way between keys"
+    from ..core.quaternion import angle_between
+
+    turn = angle_between(playback[:, 1:], playback[:, :-1]).sum(axis=1)  # played turn per segment (m,)
+    pieces = np.where(k != 0, np.ceil(turn / SUB_TURN), 1).astype(int)
+    inner = np.concatenate([frames[i] + np.arange(1, n) / n * (frames[i + 1] - frames[i])
+                            for i, n in enumerate(pieces)] + [np.zeros(0)])
+    times = np.unique(np.concatenate([frames, inner]))
+    quats = make_continuous(_playback_quats(owner, path, np.stack([e(times) for e in evaluators], axis=-1)))
+    dense = rotation_curve(method, times, quats)
+    t2 = _segment_samples(times, _samples_per_segment(np.stack([e(times) for e in evaluators], axis=1)))
+    p2 = _playback_quats(owner, path, np.stack([e(t2) for e in evaluators], axis=-1))
+    if extra_turns(dense(t2.ravel()).reshape(t2.shape + (4,)), p2)[0].any():
+        raise SplineMotionError(f"the keys of {label(owner)} spin about several axes too fast to follow; "
+                                "turn on Shortest Turns or add keys")
+    return dense, (f"kept {extra} whole turn(s) more than the short way between keys "
+                   f"({inner.size} in-between keys from Blender's playback)")
+
+
+_ROTATION_KINDS = {"rotation_euler": "Euler", "rotation_quaternion": "quaternion", "rotation_axis_angle": "axis-angle"}
+
+
+def _check_keys_kind(ob, owner, path: str, fpath: str, keep_turns: bool) -> None:
+    """Refuse keys of another rotation mode than that of ``owner`` (the object ``ob`` or one
+    of its pose bones; its mode was changed after keying), and stepped (Constant) keys more
+    than half a turn apart when turns should be kept (stepped keys play no rotation between
+    them, so no turns either). ``fpath``: the F-curve data path of ``path``."""
+    from . import anim
+    from .read_keys import CONSTANT
+
+    chans = anim.channels(ob)
+    if chans is None:
+        return
+    prefix = fpath[: len(fpath) - len(path)]  # 'pose.bones["name"].' for a bone, '' for an object
+    mine = [fc for fc in chans if fc.data_path == fpath]
+    if not mine:
+        other = sorted({_ROTATION_KINDS[fc.data_path[len(prefix):]] for fc in chans
+                        if fc.data_path.startswith(prefix) and fc.data_path[len(prefix):] in _ROTATION_KINDS})
+        if other:
+            raise SplineMotionError(
+                f"{label(owner)} has {' and '.join(other)} rotation keys, but its Rotation Mode was changed to "
+                f"{owner.rotation_mode.replace('_', ' ').title()}: set the mode back, or key the rotation in this mode")
+        return
+    if not keep_turns:
+        return
+    for fc in mine:
+        ipo = np.empty(len(fc.keyframe_points), dtype=np.int32)
+        fc.keyframe_points.foreach_get("interpolation", ipo)
+        co = np.empty(2 * len(fc.keyframe_points), dtype=np.float32)
+        fc.keyframe_points.foreach_get("co", co)
+        if ((ipo[:-1] == CONSTANT) & (np.abs(np.diff(co[1::2].astype(float))) > np.pi)).any():
+            raise SplineMotionError(
+                f"{label(owner)} has stepped (Constant) rotation keys: they jump from key to key with no rotation "
+                "between them, so there are no turns to keep; turn on Shortest Turns to smooth through the keyed "
+                "orientations the short way (or make the keys Bezier or Linear)")
 
 
 def _plan(ob, opts, owner=None) -> tuple[list[ChannelKeys], tuple[float, float], str]:
@@ -95,7 +183,6 @@ def _plan(ob, opts, owner=None) -> tuple[list[ChannelKeys], tuple[float, float],
     the report."""
     from ..core.keyfit import euler_angle_error, quaternion_angle_error
     from ..core.rotation_curves import ConstantAngularSpeed
-    from ..core.turns import WithTurns
     from .read_keys import channel_evaluators, keyed_components, needed_components, rotation_keys, rotation_path
 
     owner = ob if owner is None else owner
@@ -103,6 +190,8 @@ def _plan(ob, opts, owner=None) -> tuple[list[ChannelKeys], tuple[float, float],
     check_editable(ob, opts.new_action)
     path, size = rotation_path(owner)
     fpath = owner.path_from_id(path)  # the F-curve data path (pose.bones["name"].rotation_* for a bone)
+    keep_turns = path != "rotation_quaternion" and not getattr(opts, "shortest_turns", False)
+    _check_keys_kind(ob, owner, path, fpath, keep_turns)
     if is_bone(owner) and not keyed_components(ob, fpath, size):
         raise SplineMotionError(f"{name} has no keys on {path} (its rotation mode is {owner.rotation_mode}); "
                                 "key it first")
@@ -115,20 +204,24 @@ def _plan(ob, opts, owner=None) -> tuple[list[ChannelKeys], tuple[float, float],
     f0, f1 = float(frames[0]), float(frames[-1])
     check_frame_span(f0, f1, "the keyed range")
     keyed = np.stack([e(frames) for e in evaluators], axis=1)  # channel values at the keys
-    keep_turns = path == "rotation_euler" and not getattr(opts, "shortest_turns", False)
+    keep_turns = path != "rotation_quaternion" and not getattr(opts, "shortest_turns", False)
     curve = rotation_curve(opts.method, frames, quats)
+    turns_note = ""
     if keep_turns:
-        curve = _with_turns(owner, opts.method, curve, frames, evaluators, keyed)
+        curve, turns_note = _with_turns(owner, path, opts.method, curve, frames, evaluators, keyed)
     if opts.constant_angular_speed:
         try:
             curve = ConstantAngularSpeed(curve)
         except ValueError as err:
             raise SplineMotionError(f"{name}: {err}") from None
-    reference = keyed[0] if keep_turns else _first_key_value(ob, f0, owner)
+    # axis-angle keys that never turn more than the short way are read as orientations only
+    keep_values = keep_turns and (path == "rotation_euler" or bool(turns_note))
+    reference = keyed[0] if keep_values else _first_key_value(ob, f0, owner)
     # dense samples for continuity (less than pi / 8 between them), on the curve's own pieces
     dense = _segment_samples(np.asarray(curve.breakpoints, dtype=float),
                              _samples_per_segment(keyed) if keep_turns else 16).ravel()
-    hit_keys = keep_turns and not opts.constant_angular_speed
+    # Euler keys: the keyed values themselves (axis-angle: the keyed orientations, by construction)
+    hit_keys = keep_values and path == "rotation_euler" and not opts.constant_angular_speed
 
     def values(t):
         t = np.asarray(t, dtype=float)
@@ -151,36 +244,44 @@ def _plan(ob, opts, owner=None) -> tuple[list[ChannelKeys], tuple[float, float],
             raise SplineMotionError(f"sparse rotation keys need {name} in Quaternion or Euler rotation mode "
                                     "(not Axis Angle); change its mode or key every N frames")
 
-        def slopes(t):
+        def slopes(t, side=None):
+            """Central differences; at a key frame one-sided (``side`` "left", default
+            "right"): a Slerp turns a corner there."""
             t = np.asarray(t, dtype=float)
-            lo, hi = np.maximum(t - FD_STEP, f0), np.minimum(t + FD_STEP, f1)
+            at_key = np.isin(t, frames)
+            ahead = at_key & (side != "left") & (t < f1)
+            behind = at_key & ~ahead & (t > f0)
+            lo = np.where(ahead, t, np.maximum(t - FD_STEP, f0))
+            hi = np.where(behind, t, np.minimum(t + FD_STEP, f1))
             v = values(np.concatenate([lo, hi]))
             return (v[t.size:] - v[: t.size]) / (hi - lo)[:, None]
 
         err = quaternion_angle_error if path == "rotation_quaternion" else euler_angle_error(owner.rotation_mode)
         # keys may sit at the original key frames too
         cand = np.unique(np.concatenate([np.arange(np.ceil(f0), np.floor(f1) + 1), frames]))
+        # the key frames are always keys (on or off whole frames), with one-sided slopes there
         fit, more = fit_sparse(f0, f1, values, slopes, opts.tolerance_rotation, err, candidates=cand,
-                               what="rotation")
+                               what="rotation", required=frames, left_slopes=lambda t: slopes(t, "left"),
+                               degrees=True)
         warned = sparse_warning(opts, owner, fit, "rotation", np.degrees(fit.max_error), "degrees")
-        times, vals, slope = fit.times, fit.values, fit.slopes
+        times, vals, slope, slope_in = fit.times, fit.values, fit.slopes, fit.slopes_left
         note = "; ".join([f"{len(fit)} sparse keys (max error {np.degrees(fit.max_error):.3g} deg)", *more, *warned])
     else:
         times = whole_key_frames(f0, f1, opts.key_step)
         if not opts.constant_angular_speed:  # hit every key at its own frame, subframe keys included
             times = np.unique(np.concatenate([times, frames]))
-        vals, slope = values(times), None
+        vals, slope, slope_in = values(times), None, None
         note = f"{len(times)} keys"
     static = np.array(getattr(owner, path), dtype=float)
     write = needed_components(keyed_components(ob, fpath, size), vals, static)
     group = channel_group(owner, TRANSFORM_GROUP)
-    keys = [ChannelKeys(fpath, i, times, vals[:, i], None if slope is None else slope[:, i], group) for i in write]
+    keys = [ChannelKeys(fpath, i, times, vals[:, i], None if slope is None else slope[:, i], group,
+                        slopes_left=None if slope_in is None else slope_in[:, i]) for i in write]
     names = COMPONENTS[path]
     if len(write) < size:
         note += f"; wrote {', '.join(str(names[i]) for i in write)} (the others do not change)"
-    turned = getattr(curve, "curve", curve)
-    if isinstance(turned, WithTurns):
-        note += f"; kept {int(np.abs(turned.turns).sum())} extra whole turn(s) between keys"
+    if turns_note:
+        note += "; " + turns_note
     return keys, (f0, f1), note
 
 

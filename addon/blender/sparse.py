@@ -5,17 +5,27 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 
 def fit_sparse(f0: float, f1: float, values, slopes, tol: float, error_fn=None, candidates=None, what: str = "keys",
-               degrees: bool = False):
+               required=None, left_slopes=None, degrees: bool = False):
     """Sparse keys within ``tol`` (``core.keyfit.fit_keys``) on whole frames (and
-    ``candidates``): never more keys than frames. Where the motion turns too fast for
-    that (a sharp corner), there is a key on every frame and the fit says its largest
-    error between frames. ``degrees``: ``tol`` and the errors are angles in radians, shown
-    in degrees. Returns (FittedKeys, notes for the report)."""
+    ``candidates``): never more keys than frames plus ``required``. ``required``: frames
+    that are always keys (original key frames, hold ends, on or off whole frames), with
+    the incoming slope ``left_slopes(times)`` on their left handle (default ``slopes``).
+    Where the motion turns too fast for the frames (a sharp corner), there is a key on
+    every frame and the fit says its largest error between frames. ``degrees``: ``tol``
+    and the errors are angles in radians, shown in degrees. Returns (FittedKeys, notes
+    for the report)."""
     from ..core.keyfit import fit_keys
 
-    fit = fit_keys(f0, f1, values, slopes, tol, error_fn=error_fn, candidates=candidates)
+    breaks = None
+    if required is not None:
+        req = np.unique(np.asarray(required, dtype=float))
+        breaks = req[(req > f0) & (req < f1)]
+    fit = fit_keys(f0, f1, values, slopes, tol, error_fn=error_fn, candidates=candidates, breaks=breaks,
+                   left_slope_fn=left_slopes)
     notes = []
     if not fit.within_tolerance:
         scale, unit = (180.0 / math.pi, " deg") if degrees else (1.0, "")
