@@ -204,7 +204,6 @@ def _plan(ob, opts, owner=None) -> tuple[list[ChannelKeys], tuple[float, float],
     f0, f1 = float(frames[0]), float(frames[-1])
     check_frame_span(f0, f1, "the keyed range")
     keyed = np.stack([e(frames) for e in evaluators], axis=1)  # channel values at the keys
-    keep_turns = path != "rotation_quaternion" and not getattr(opts, "shortest_turns", False)
     curve = rotation_curve(opts.method, frames, quats)
     turns_note = ""
     if keep_turns:
