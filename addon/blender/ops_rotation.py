@@ -119,6 +119,11 @@ def _with_turns(owner, path: str, method: str, curve, frames: np.ndarray, evalua
             "on Shortest Turns")
     extra = int(np.abs(k).sum())
     if _one_axis(playback, axes, k):
+        # one axis for every segment, the turns signed along it: a segment without extra
+        # turns has no axis of its own (its rounding noise would pick one, even reversed)
+        a = axes[np.flatnonzero(k)[0]]
+        k = k * np.where(axes @ a < 0, -1, 1)
+        axes = np.broadcast_to(a, axes.shape).copy()
         spun = WithTurns(curve, frames, k, axes, lambda times, q: core_rotation_curve(method.lower(), times, q))
         return spun, f"kept {extra} whole turn(s) more than the short way between keys"
     from ..core.quaternion import angle_between

@@ -444,7 +444,9 @@ def test_sparse_bone_keys_stay_within_tolerance(scene):
     frames = np.arange(KEY_FRAMES[0], KEY_FRAMES[-1] + 1)
     assert bpy.ops.spline_motion.smooth_rotation() == {"FINISHED"}
     dense = readback(scene, arm, "Mid", frames)[0]
-    key_mid(arm, keys)  # the original keys again (same frames), then sparse
+    for i in range(4):  # the original keys again (only those: the smoothed ones are dropped), then sparse
+        anim.channels(arm).find('pose.bones["Mid"].rotation_quaternion', i).keyframe_points.clear()
+    key_mid(arm, keys)
     tol = math.radians(0.05)
     assert bpy.ops.spline_motion.smooth_rotation(key_mode="SPARSE", tolerance_rotation=tol) == {"FINISHED"}
     path = 'pose.bones["Mid"].rotation_quaternion'

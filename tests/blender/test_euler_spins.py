@@ -170,3 +170,42 @@ def test_cli_keeps_spins_and_shortest_turns_option(scene, tmp_path):
         bpy.ops.wm.open_mainfile(filepath=str(out))
         z = anim.channels(bpy.data.objects["Wheel"]).find("rotation_euler", 2).evaluate(41)
         assert abs(math.degrees(z) - want) < 1e-3
+
+
+
+def played_z(scene, ob, f0: int, f1: int) -> np.ndarray:
+    """rotation_euler Z (degrees) as Blender plays it on every frame f0..f1."""
+    z = []
+    for f in range(f0, f1 + 1):
+        scene.frame_set(f)
+        z.append(ob.rotation_euler.z)
+    return np.degrees(np.array(z))
+
+
+@pytest.mark.parametrize("method", ["CATMULL_ROM", "C2", "SQUAD"])
+@pytest.mark.parametrize("keys", [(0, 400, 720, 800), (0, -400, -720, -800)])
+def test_spin_next_to_a_segment_without_extra_turns_keeps_going_forward(scene, method, keys):
+    """Keys about one axis that only spin forward (or only backward), slowly enough at the
+    ends that the method itself does not overshoot: played forward all the way. A segment
+    with no extra whole turn next to one with a turn must not run back (a review found 720
+    -> 700.6 -> 800 degrees: the turn-free segment took a reversed axis from rounding noise)."""
+    frames = (1, 21, 41, 61)
+    ob = wheel(scene, frames, keys)
+    assert bpy.ops.spline_motion.smooth_rotation(method=method) == {"FINISHED"}
+    z = played_z(scene, ob, 1, 61)
+    assert np.abs(z[np.array(frames) - 1] - np.array(keys)).max() < 1e-4  # the keyed values at their keys
+    steps = np.diff(z) * np.sign(keys[-1])
+    assert steps.min() > 0, (method, keys, steps.min(), int(np.argmin(steps)) + 1)
+
+
+@pytest.mark.parametrize("keys", [(0, 400, 720, 800), (0, 90, 450, 500), (0, -400, -720, -800)])
+def test_c2_spin_is_the_natural_spline_of_the_keyed_angles(scene, keys):
+    """Keys about one axis: Smooth C2 is exactly the natural cubic spline through the keyed
+    angles (scipy as the oracle), next to turn-free segments too."""
+    from scipy.interpolate import CubicSpline
+
+    frames = (1, 21, 41, 61)
+    ob = wheel(scene, frames, keys)
+    assert bpy.ops.spline_motion.smooth_rotation(method="C2") == {"FINISHED"}
+    want = CubicSpline(frames, keys, bc_type="natural")(np.arange(1, 62))
+    assert np.abs(played_z(scene, ob, 1, 61) - want).max() < 1e-3  # degrees; float32 keys of up to 800
