@@ -298,16 +298,68 @@ def _save(out: Path) -> None:
         raise CliError(f"cannot write {out}: {reason}") from None
 
 
-def _write_command(args, props: dict, fill, run) -> str:
-    """The frame of every command that writes: open the input, take the defaults of the
-    operator's ``props``, let ``fill(opts)`` set them from the arguments, hold them to the
-    property limits, ``run(scene, opts)``, save."""
-    src = _open(args.input)
-    out = _output_path(src, args.output, args.overwrite)
+def _fill_bake(opts: SimpleNamespace, args) -> None:
+    _frames(opts, args)
+    if args.duration is not None:
+        opts.timing, opts.duration = "DURATION", args.duration
+    elif args.speed is not None:
+        opts.timing, opts.speed = "SPEED", args.speed
+    opts.ease_in, opts.ease_out, opts.start_offset = args.ease_in, args.ease_out, args.offset
+    opts.spacing = args.spacing
+    opts.reverse, opts.loop, opts.spline_index, opts.join_splines = args.reverse, args.loop, args.spline, args.join
+    opts.orientation = {"none": "NONE", "follow": "FOLLOW", "bank": "BANK"}[args.orientation]
+    opts.forward_axis, opts.up_axis = AXIS_ARGS[args.forward], AXIS_ARGS[args.up]
+    opts.use_tilt = not args.no_tilt
+    opts.bank_factor, opts.bank_max = args.bank_factor, radians(args.bank_max)
+    if args.frames and args.frames[1] <= args.frames[0]:
+        raise CliError(f"--frames {args.frames[0]} {args.frames[1]}: the last frame must come after the first")
+
+
+def _check_path_not_moved(args) -> None:
+    if args.curve in args.objects:
+        raise CliError(f"--objects names {args.curve!r}, which is the path (--curve): list only the objects to "
+                       "move along it")
+
+
+def _fill_retime(opts: SimpleNamespace, args) -> None:
+    opts.path_source = "FCURVES" if args.path == "fcurves" else "CATMULL_ROM"
+    opts.alpha = args.alpha
+    opts.keep_holds = not args.no_holds
+
+
+def _fill_smooth(opts: SimpleNamespace, args) -> None:
+    opts.method = args.method.upper().replace("-", "_")
+    opts.constant_angular_speed = args.constant_angular_speed
+    opts.shortest_turns = args.shortest_turns
+
+
+# command -> (the operator's properties, how the arguments set them)
+_OPTIONS = {"bake": (properties.bake_props, _fill_bake), "retime": (properties.retime_props, _fill_retime),
+            "smooth": (properties.rotation_props, _fill_smooth)}
+
+
+def command_options(command: str, args, names: bool = True) -> SimpleNamespace:
+    """The operator options of a writing ``command`` from its parsed ``args``: the
+    property defaults, set from the arguments and held to the property limits (CliError
+    otherwise). Needs no file, so ``job-bundle`` checks a task's options with it;
+    ``names``: also refuse a bake whose ``--objects`` name its ``--curve``."""
+    props_fn, fill = _OPTIONS[command]
+    props = props_fn()
     opts = defaults(props)
-    fill(opts)
+    fill(opts, args)
     _keys(opts, args)
     check_ranges(opts, props)
+    if names and command == "bake":
+        _check_path_not_moved(args)
+    return opts
+
+
+def _write_command(args, command: str, run) -> str:
+    """The frame of every command that writes: open the input, the options
+    (``command_options``), ``run(scene, opts)``, save."""
+    src = _open(args.input)
+    out = _output_path(src, args.output, args.overwrite)
+    opts = command_options(command, args, names=False)  # run() says first whether the path is a curve
     with _scene(args.scene) as scene:
         report = run(scene, opts)
     _save(out)
@@ -317,54 +369,26 @@ def _write_command(args, props: dict, fill, run) -> str:
 def _cmd_bake(args) -> str:
     from .ops_bake import run_bake
 
-    def fill(opts):
-        _frames(opts, args)
-        if args.duration is not None:
-            opts.timing, opts.duration = "DURATION", args.duration
-        elif args.speed is not None:
-            opts.timing, opts.speed = "SPEED", args.speed
-        opts.ease_in, opts.ease_out, opts.start_offset = args.ease_in, args.ease_out, args.offset
-        opts.spacing = args.spacing
-        opts.reverse, opts.loop, opts.spline_index, opts.join_splines = args.reverse, args.loop, args.spline, args.join
-        opts.orientation = {"none": "NONE", "follow": "FOLLOW", "bank": "BANK"}[args.orientation]
-        opts.forward_axis, opts.up_axis = AXIS_ARGS[args.forward], AXIS_ARGS[args.up]
-        opts.use_tilt = not args.no_tilt
-        opts.bank_factor, opts.bank_max = args.bank_factor, radians(args.bank_max)
-
     def run(scene, opts):
         path = _objects([args.curve], scene)[0]
         if path.type not in {"CURVE", "CURVES"}:
             raise CliError(f"--curve {path.name!r} is a {path.type.lower()} object, not a Curve or Curves object")
-        if path.name in args.objects:
-            raise CliError(f"--objects names {path.name!r}, which is the path (--curve): list only the objects to "
-                           "move along it")
+        _check_path_not_moved(args)
         return run_bake(bpy.context, scene, _objects(args.objects, scene), path, opts)
 
-    return _write_command(args, properties.bake_props(), fill, run)
+    return _write_command(args, "bake", run)
 
 
 def _cmd_retime(args) -> str:
     from .ops_retime import run_retime
 
-    def fill(opts):
-        opts.path_source = "FCURVES" if args.path == "fcurves" else "CATMULL_ROM"
-        opts.alpha = args.alpha
-        opts.keep_holds = not args.no_holds
-
-    return _write_command(args, properties.retime_props(), fill,
-                          lambda scene, opts: run_retime(bpy.context, scene, _targets(args), opts))
+    return _write_command(args, "retime", lambda scene, opts: run_retime(bpy.context, scene, _targets(args), opts))
 
 
 def _cmd_smooth(args) -> str:
     from .ops_rotation import run_smooth
 
-    def fill(opts):
-        opts.method = args.method.upper().replace("-", "_")
-        opts.constant_angular_speed = args.constant_angular_speed
-        opts.shortest_turns = args.shortest_turns
-
-    return _write_command(args, properties.rotation_props(), fill,
-                          lambda scene, opts: run_smooth(bpy.context, scene, _targets(args), opts))
+    return _write_command(args, "smooth", lambda scene, opts: run_smooth(bpy.context, scene, _targets(args), opts))
 
 
 def _cmd_measure(args) -> str:
@@ -386,7 +410,7 @@ def _cmd_rebake(args) -> str:
 
 
 COMMANDS = {"bake": _cmd_bake, "retime": _cmd_retime, "smooth": _cmd_smooth, "measure": _cmd_measure,
-            "rebake": _cmd_rebake, "job-bundle": lambda args: farm.job_bundle(args, build_parser())}
+            "rebake": _cmd_rebake, "job-bundle": lambda args: farm.job_bundle(args, build_parser(), command_options)}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -192,10 +192,11 @@ def _scalar(value) -> str:
     return json.dumps(str(value), ensure_ascii=False)
 
 
-def _check_options(task: str, options: list[str], parser: argparse.ArgumentParser) -> None:
+def _check_options(task: str, options: list[str], parser: argparse.ArgumentParser, values=None) -> None:
     """The options after ``--`` must suit the task: no output options (the bundle sets
     them), nothing Open Job Description would read as syntax, and, where this build
-    has the task's command, a command line its parser accepts."""
+    has the task's command, a command line its parser accepts with values the command
+    accepts (``values(task, args)`` raises on those it refuses, as the command would)."""
     for opt in options:
         check_text("the task option", opt)
         if opt.split("=", 1)[0] in {"-h", "--help"}:
@@ -209,7 +210,14 @@ def _check_options(task: str, options: list[str], parser: argparse.ArgumentParse
         raise SplineMotionError(f"this build of Spline Motion has no '{task}' command yet: use --task "
                                 f"{'|'.join(t for t in TASKS if t in sub.choices)}")
     # a bad option line exits 2 with argparse's one-line message, before anything is written
-    sub.choices[task].parse_args(["/shot.blend", "-o", "/shot_baked.blend", *options])
+    parsed = sub.choices[task].parse_args(["/shot.blend", "-o", "/shot_baked.blend", *options])
+    if values is not None and task != "rebake":
+        from .cli import CliError  # cli imports this module: import it when it runs
+
+        try:
+            values(task, parsed)
+        except CliError as err:  # the command's own refusal, which every task would meet
+            raise SplineMotionError(f"the task options refused: {err}; every task would fail on them") from None
 
 
 def _write(folder: Path, files: dict[str, str]) -> None:
@@ -229,7 +237,7 @@ def _write(folder: Path, files: dict[str, str]) -> None:
         raise SplineMotionError(f"cannot write the bundle into {folder}: {err.strerror or err}") from None
 
 
-def job_bundle(args, parser: argparse.ArgumentParser) -> str:
+def job_bundle(args, parser: argparse.ArgumentParser, values=None) -> str:
     """Run ``job-bundle``: check everything, then write the three files."""
     try:
         command = shlex.split(args.task_command)
@@ -240,7 +248,7 @@ def job_bundle(args, parser: argparse.ArgumentParser) -> str:
     for word in command:
         check_text("the command", word)
     options = list(getattr(args, "task_options", []))
-    _check_options(args.task, options, parser)
+    _check_options(args.task, options, parser, values)
     pairs = plan_tasks(args.shots, args.baked_dir)
     folder = Path(os.path.abspath(args.output))
     if folder.exists() and not folder.is_dir():

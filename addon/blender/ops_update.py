@@ -296,6 +296,10 @@ def cli_rebake(args, cli) -> str:
         with cli._scene(args.scene) as scene:
             objects = cli._objects(args.objects) if args.objects else None
             outcomes = update_bakes(bpy.context, scene, objects, args.force)
+        if not outcomes:  # a shot that lost its bakes must not pass as re-baked (a farm counts exit 0)
+            which = "of the objects named" if objects else "in the file"
+            raise cli.CliError(f"no stored bakes {which} ({src.name}): nothing to rebake; bake it with Bake Along "
+                               "Curve first (or run the bake command)")
         cli._save(out)
-    lines = [o.line() for o in outcomes] or ["no stored bakes in the file"]
+    lines = [o.line() for o in outcomes]
     return "\n".join(lines + [f"saved {out}"])

@@ -183,6 +183,10 @@ def test_smooth_task_and_default_command(shots, tmp_path):
     ("same output", 1, "would write the same"),
     ("bundle is a file", 1, "not a folder"),
     ("empty command", 1, "--command is empty"),
+    ("negative speed", 1, "--speed must be at least"),
+    ("frames backwards", 1, "the last frame must come after the first"),
+    ("bank over the limit", 1, "--bank-max must be from 0 to 90 degrees"),
+    ("path among the objects", 1, "which is the path (--curve)"),
 ])
 def test_refusals_write_nothing(shots, tmp_path, capsys, case, code, message):
     extra, options, named = [], ("--objects", "Mover", "--curve", "Road"), list(shots)
@@ -208,6 +212,14 @@ def test_refusals_write_nothing(shots, tmp_path, capsys, case, code, message):
         (tmp_path / "bundle").write_text("not a folder")
     elif case == "empty command":
         extra = ["--command", "  "]
+    elif case == "negative speed":  # values the bake command refuses: every task would fail on the farm
+        options = (*options, "--speed", "-3")
+    elif case == "frames backwards":
+        options = (*options, "--frames", "5", "1")
+    elif case == "bank over the limit":
+        options = (*options, "--bank-max", "100")
+    elif case == "path among the objects":
+        options = ("--objects", "Road", "--curve", "Road")
     capsys.readouterr()
     assert bundle(tmp_path, named, *extra, options=options) == code
     err = capsys.readouterr().err.strip()

@@ -291,6 +291,19 @@ def test_rebake_cli(scene, tmp_path, capsys):
     assert _lines(capsys)[0] == "Car: up to date"
 
 
+def test_rebake_cli_fails_on_a_file_without_bakes(scene, tmp_path, capsys):
+    """A shot with no stored bakes is an error (exit 1, nothing written): a farm counts exit 0 as re-baked."""
+    scene.collection.objects.link(bpy.data.objects.new("Empty", None))
+    src = tmp_path / "nobake.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(src))
+    out = tmp_path / "nobake_out.blend"
+    capsys.readouterr()
+    assert cli.main(["rebake", str(src), "-o", str(out)]) == 1
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "no stored bakes in the file" in err, err
+    assert not out.exists()
+
+
 def test_rebake_cli_skips_hand_edits_unless_forced(scene, tmp_path, capsys):
     from addon.blender import anim
 
