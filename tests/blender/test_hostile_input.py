@@ -178,7 +178,7 @@ def case_rotation_mode_changed_after_keying(scene):
         ob.keyframe_insert("rotation_euler", frame=f)
     ob.rotation_mode = "QUATERNION"
     _select(ob)
-    return bpy.ops.spline_motion.smooth_rotation, {}, "rotation_quaternion"
+    return bpy.ops.spline_motion.smooth_rotation, {}, "rotation mode was changed to quaternion"
 
 
 def case_smooth_without_keys(scene):

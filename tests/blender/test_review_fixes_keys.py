@@ -251,10 +251,10 @@ def test_sparse_rotation_note_in_degrees():
         return 3.0 * np.cos(3.0 * np.asarray(t))[:, None]
 
     tol = math.radians(0.01)
-    fit, notes = fit_sparse(0.0, 10.0, values, slopes, tol, what="rotation", scale=180 / math.pi, unit="degrees")
+    fit, notes = fit_sparse(0.0, 10.0, values, slopes, tol, what="rotation", degrees=True)
     assert not fit.within_tolerance
-    assert f"tolerance {0.01:.3g} degrees" in notes[0]
-    assert f"{math.degrees(fit.max_error):.3g} degrees" in notes[0]
+    assert f"tolerance {0.01:.3g} deg" in notes[0]
+    assert f"{math.degrees(fit.max_error):.3g} deg" in notes[0]
 
 
 def test_hold_under_a_rotating_parent_is_refused_clearly(scene):
