@@ -99,8 +99,14 @@ def _tcb_curve(pts, times, tension, continuity, bias, cyclic, ends):
 
 
 def _per_key(value, name: str, n_keys: int, n_inner: int) -> np.ndarray:
-    """A tension/continuity/bias value for each inner key: a number, n_keys or n_inner values."""
-    v = np.asarray(value, dtype=float)
+    """A tension/continuity/bias value for each inner key: a number, n_keys or n_inner values
+    (on an open curve the end keys' values of n_keys have no effect: the ends are natural)."""
+    try:
+        v = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: give numbers, got {value!r}") from None
+    if not np.isfinite(v).all():
+        raise ValueError(f"{name}: must be finite numbers (found NaN or infinity)")
     if v.ndim == 0:
         return np.full(n_inner, float(v))
     if v.shape == (n_keys,):

@@ -423,7 +423,10 @@ class PiecewiseBezier:
             lin, off = mat[:d, :d] / mat[d, d], mat[:d, d] / mat[d, d]
         elif mat.shape == (d, d):
             lin = mat
-            off = np.zeros(d) if offset is None else np.asarray(offset, dtype=float).reshape(d)
+            off = np.zeros(d) if offset is None else np.asarray(offset, dtype=float)
+            if off.size != d:
+                raise ValueError(f"offset: expected {d} coordinates, got shape {off.shape}")
+            off = off.reshape(d)
         else:
             raise ValueError(f"matrix: expected shape {(d, d)} or {(d + 1, d + 1)}, got {mat.shape}")
         check_finite(lin, "matrix")

@@ -39,8 +39,12 @@ def check_finite(arr: np.ndarray, name: str) -> None:
 
 
 def as_parameters(t, name: str = "t") -> np.ndarray:
-    """Return ``t`` as a float64 array (any shape); NaN or infinity raises ``ValueError``."""
-    arr = np.asarray(t, dtype=float)
+    """Return ``t`` as a float64 array (any shape); NaN, infinity or anything that is not a
+    real number raises ``ValueError``."""
+    try:
+        arr = np.asarray(t, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: parameters must be real numbers, got {t!r}") from None
     if not np.isfinite(arr).all():
         raise ValueError(f"{name}: parameters must be finite numbers (found NaN or infinity)")
     return arr
