@@ -26,3 +26,25 @@ def _unregister_after_module():
         addon.unregister()
     except RuntimeError:  # already unregistered
         pass
+
+
+# bpy 4.2 can crash in its own interpreter shutdown (exit code 139) after a session that
+# baked, saved and reopened files, even with every class unregistered (seen on the whole
+# suite, test_farm.py and test_review_fixes_bake.py; each test passed). The crash comes
+# after pytest's result, so on 4.2 the process leaves with pytest's own exit status
+# without running that shutdown. Other lines exit normally.
+_EXIT = {}
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _EXIT["status"] = int(exitstatus)
+
+
+def pytest_unconfigure(config):
+    if bpy.app.version < (4, 3, 0) and "status" in _EXIT:
+        import os
+        import sys
+
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(_EXIT["status"])
