@@ -30,9 +30,10 @@ def _unregister_after_module():
 
 # bpy 4.2 can crash in its own interpreter shutdown (exit code 139) after a session that
 # baked, saved and reopened files, even with every class unregistered (seen on the whole
-# suite, test_farm.py and test_review_fixes_bake.py; each test passed). The crash comes
-# after pytest's result, so on 4.2 the process leaves with pytest's own exit status
-# without running that shutdown. Other lines exit normally.
+# suite, test_farm.py and test_review_fixes_bake.py; each test passed), and bpy 4.5 was
+# seen still busy in its shutdown minutes after the whole suite had passed. Both come
+# after pytest's result, so on the 4.x lines the process leaves with pytest's own exit
+# status without running Blender's shutdown. The 5.x lines exit normally.
 _EXIT = {}
 
 
@@ -41,7 +42,7 @@ def pytest_sessionfinish(session, exitstatus):
 
 
 def pytest_unconfigure(config):
-    if bpy.app.version < (4, 3, 0) and "status" in _EXIT:
+    if bpy.app.version < (5, 0, 0) and "status" in _EXIT:
         import os
         import sys
 
