@@ -157,29 +157,20 @@ def to_yaml(value, indent: int = 0) -> str:
     """Block-style YAML for dicts, lists, strings, ints and bools; every string is a
     double-quoted scalar (a JSON string literal is one), so no value is read as syntax."""
     pad = " " * indent
-    if isinstance(value, dict):
+    if isinstance(value, (dict, list)):
         if not value:
-            return pad + "{}\n"
-        out = []
-        for key, item in value.items():
-            if isinstance(item, (dict, list)) and item:
-                child = to_yaml(item, indent + 2)
-                out.append(f"{pad}{key}:\n{child}")
-            else:
-                out.append(f"{pad}{key}: {_scalar(item)}\n")
-        return "".join(out)
-    if isinstance(value, list):
-        if not value:
-            return pad + "[]\n"
-        out = []
-        for item in value:
-            if isinstance(item, (dict, list)) and item:
-                child = to_yaml(item, indent + 2)
-                out.append(f"{pad}- {child[indent + 2:]}")
-            else:
-                out.append(f"{pad}- {_scalar(item)}\n")
-        return "".join(out)
+            return pad + ("{}" if isinstance(value, dict) else "[]") + "\n"
+        pairs = value.items() if isinstance(value, dict) else ((None, item) for item in value)
+        return "".join(_entry(pad, key, item, indent) for key, item in pairs)
     return pad + _scalar(value) + "\n"
+
+
+def _entry(pad: str, key, item, indent: int) -> str:
+    """One mapping entry ``key: ...``, or with ``key`` None one sequence item ``- ...``."""
+    nested = isinstance(item, (dict, list)) and bool(item)
+    if key is None:
+        return f"{pad}- {to_yaml(item, indent + 2)[indent + 2:]}" if nested else f"{pad}- {_scalar(item)}\n"
+    return f"{pad}{key}:\n{to_yaml(item, indent + 2)}" if nested else f"{pad}{key}: {_scalar(item)}\n"
 
 
 def _scalar(value) -> str:
