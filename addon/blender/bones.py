@@ -97,22 +97,37 @@ def bone_maps(scene, pb, frames) -> np.ndarray:
     P(f) = armature.matrix_world @ pose_bone.matrix @ inv(pose_bone.matrix_basis), as
     Blender evaluates them (``frame_set``; the current frame is restored). Exact for a
     bone that ``check_location_bone`` accepts (its pose is then linear in its basis)."""
+    return bones_maps(scene, [pb], frames)[0]
+
+
+def bones_maps(scene, bones: list, frames, progress=None) -> np.ndarray:
+    """``bone_maps`` of several bones (m, n, 4, 4) in one ``frame_set`` pass."""
     frames = np.atleast_1d(np.asarray(frames, dtype=float))
-    arm = pb.id_data
-    out = np.empty((len(frames), 4, 4))
+    out = np.empty((len(bones), len(frames), 4, 4))
     cur, sub = scene.frame_current, scene.frame_subframe
     try:
         for i, f in enumerate(frames):
             whole = int(np.floor(f))
             scene.frame_set(whole, subframe=float(f - whole))
-            basis = np.array(pb.matrix_basis)
-            if abs(np.linalg.det(basis[:3, :3])) < 1e-12:
-                raise SplineMotionError(f"{label(pb)} has zero scale at frame {f:g}: where its location puts it "
-                                        "cannot be measured")
-            out[i] = np.array(arm.matrix_world) @ np.array(pb.matrix) @ np.linalg.inv(basis)
+            for k, pb in enumerate(bones):
+                basis = np.array(pb.matrix_basis)
+                if abs(np.linalg.det(basis[:3, :3])) < 1e-12:
+                    raise SplineMotionError(f"{label(pb)} has zero scale at frame {f:g}: where its location puts "
+                                            "it cannot be measured")
+                out[k, i] = world_matrix(pb) @ np.linalg.inv(basis)
+            if progress is not None and i % 64 == 0:
+                progress(0.5 * i / len(frames))
     finally:
         scene.frame_set(cur, subframe=sub)
     return out
+
+
+def world_matrix(owner) -> np.ndarray:
+    """The world matrix (4, 4) of an object, or of a pose bone (``armature.matrix_world @
+    pose_bone.matrix``: its translation is the head), as evaluated now."""
+    if is_bone(owner):
+        return np.array(owner.id_data.matrix_world) @ np.array(owner.matrix)
+    return np.array(owner.matrix_world)
 
 
 def delta_location(owner) -> np.ndarray:
@@ -165,3 +180,48 @@ def to_location(owner, world: np.ndarray, maps: np.ndarray) -> np.ndarray:
     from .world_maps import world_to_location
 
     return world_to_location(owner, world, maps)
+
+
+# ------------------------------------------------------------------- bakes along a path
+def check_bake_bones(bones: list, path_ob, new_action: bool, orientation: bool) -> None:
+    """Refuse bones that Bake Along Curve cannot key so that Blender plays the path:
+    the armature not editable (linked, shared action), what ``check_location_bone``
+    refuses, a locked rotation when orientation is baked, a bone baked together with one
+    of its ancestors (it would get the ancestor's new motion on top of its own), and a
+    path that a baked bone carries."""
+    from .ops_common import check_editable
+
+    for arm in {pb.id_data.name: pb.id_data for pb in bones}.values():
+        check_editable(arm, new_action)
+    baked = {(pb.id_data.name, pb.name) for pb in bones}
+    for pb in bones:
+        check_location_bone(pb, "Bake Along Curve")
+        if orientation and (any(pb.lock_rotation) or (pb.lock_rotations_4d and pb.lock_rotation_w
+                                                      and pb.rotation_mode in {"QUATERNION", "AXIS_ANGLE"})):
+            raise SplineMotionError(f"{label(pb)} has a locked rotation (the lock icons in the Bone tab): unlock "
+                                    "it to bake with orientation, or bake with Orientation: Unchanged")
+        p = pb.parent
+        while p is not None:
+            if (pb.id_data.name, p.name) in baked:
+                raise SplineMotionError(f"{label(pb)} is a child of {p.name}, which is baked too: bake {p.name} alone "
+                                        f"(its children follow it), or bake {pb.name} alone")
+            p = p.parent
+    q = path_ob
+    while q.parent is not None:
+        if q.parent_type == "BONE" and q.parent.type == "ARMATURE":
+            pb = q.parent.pose.bones.get(q.parent_bone)
+            while pb is not None:
+                if (q.parent.name, pb.name) in baked:
+                    raise SplineMotionError(f"the path {path_ob.name} is carried by the bone {q.parent.name}: "
+                                            f"{pb.name}, which is being baked; unparent the path or bake other "
+                                            "bones")
+                pb = pb.parent
+        q = q.parent
+
+
+def bone_channel_keys(pb, keys: list) -> list:
+    """``keys`` of channel names ("location", "rotation_quaternion", ...) as the bone's
+    own F-curves: ``pose.bones["name"].location`` ... in the bone's group."""
+    from dataclasses import replace
+
+    return [replace(k, data_path=pb.path_from_id(k.data_path), group=pb.name) for k in keys]

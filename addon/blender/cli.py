@@ -125,6 +125,8 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Key world-space motion of OBJECTS along CURVE (spline_motion.bake_along_curve).")
     _io_args(p)
     p.add_argument("--objects", nargs="+", required=True, metavar="NAME", help="objects to move")
+    p.add_argument("--bones", nargs="+", metavar="NAME",
+                   help="pose bones of the armature given with --objects (one armature) to move instead of it")
     p.add_argument("--curve", required=True, metavar="NAME", help="the path: a Curve or Curves object")
     p.add_argument("--spline", type=int, default=0, help="which spline of the curve (default 0, the first)")
     p.add_argument("--join", action="store_true", help="follow all splines joined end to end")
@@ -261,16 +263,21 @@ def _objects(names: list[str], scene=None) -> list:
     return obs
 
 
-def _targets(args) -> list:
-    """The objects of ``--objects``, or with ``--bones`` those pose bones of its one armature."""
+def _targets(args, scene=None) -> list:
+    """The objects of ``--objects`` (with ``scene``, each in it), or with ``--bones``
+    those pose bones of its one armature."""
     from .bones import named_bones
 
-    obs = _objects(args.objects)
+    _check_bones(args)
+    obs = _objects(args.objects, scene)
     if not getattr(args, "bones", None):
         return obs
-    if len(obs) != 1:
-        raise CliError("--bones needs exactly one armature in --objects")
     return named_bones(obs[0], args.bones)
+
+
+def _check_bones(args) -> None:
+    if getattr(args, "bones", None) and len(args.objects) != 1:
+        raise CliError("--bones needs exactly one armature in --objects")
 
 
 def _frames(opts: SimpleNamespace, args) -> None:
@@ -342,7 +349,8 @@ def command_options(command: str, args, names: bool = True) -> SimpleNamespace:
     """The operator options of a writing ``command`` from its parsed ``args``: the
     property defaults, set from the arguments and held to the property limits (CliError
     otherwise). Needs no file, so ``job-bundle`` checks a task's options with it;
-    ``names``: also refuse a bake whose ``--objects`` name its ``--curve``."""
+    ``names``: also refuse a bake whose ``--objects`` name its ``--curve``, and
+    ``--bones`` with other than one armature in ``--objects``."""
     props_fn, fill = _OPTIONS[command]
     props = props_fn()
     opts = defaults(props)
@@ -351,6 +359,8 @@ def command_options(command: str, args, names: bool = True) -> SimpleNamespace:
     check_ranges(opts, props)
     if names and command == "bake":
         _check_path_not_moved(args)
+    if names:
+        _check_bones(args)
     return opts
 
 
@@ -374,7 +384,7 @@ def _cmd_bake(args) -> str:
         if path.type not in {"CURVE", "CURVES"}:
             raise CliError(f"--curve {path.name!r} is a {path.type.lower()} object, not a Curve or Curves object")
         _check_path_not_moved(args)
-        return run_bake(bpy.context, scene, _objects(args.objects, scene), path, opts)
+        return run_bake(bpy.context, scene, _targets(args, scene), path, opts)
 
     return _write_command(args, "bake", run)
 

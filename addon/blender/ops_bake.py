@@ -16,7 +16,16 @@ import numpy as np
 
 from ..core.path_motion import PathMotion, timing_profile
 from . import anim, properties, recipes
-from .bones import in_pose_mode
+from .bones import (
+    bone_channel_keys,
+    check_bake_bones,
+    in_pose_mode,
+    is_bone,
+    label,
+    owner_is_static,
+    selected_bones,
+    world_matrix,
+)
 from .errors import SplineMotionError
 from .frame_ranges import frame_range, key_frames, scene_fps
 from .ops_common import SplineMotionOperator, check_editable, check_hierarchy, progress, selected_others
@@ -27,6 +36,7 @@ from .targets import (
     frame_spans,
     is_animated,
     is_static,
+    read_bone_targets,
     read_targets,
     rotation_path,
     suspects,
@@ -248,35 +258,45 @@ def _path_warnings(path_ob) -> list[str]:
 
 
 def plan_bake(context, scene, objects, path_ob, opts, report_progress=None) -> Plan:
-    """Validate and compute everything; the scene is not changed."""
+    """Validate and compute everything; the scene is not changed. ``objects`` are
+    objects, or pose bones (all of them: one kind per bake)."""
     if path_ob is None or path_ob.type not in {"CURVE", "CURVES"}:
         raise SplineMotionError("the active object must be the path: a Curve or Curves object, selected last")
     objects = [ob for ob in objects if ob is not path_ob]
     if not objects:
         raise SplineMotionError("select the objects to move, then the path last (it must be the active object)")
-    for ob in objects:
-        check_editable(ob, opts.new_action)
-    check_hierarchy(objects, path_ob)
-    for ob in objects:
-        _check_deltas(ob)
+    bones = any(is_bone(ob) for ob in objects)
+    if bones:
+        if not all(is_bone(ob) for ob in objects):
+            raise SplineMotionError("bake pose bones and objects in separate runs")
+        check_bake_bones(objects, path_ob, opts.new_action, opts.orientation != "NONE")
+    else:
+        for ob in objects:
+            check_editable(ob, opts.new_action)
+        check_hierarchy(objects, path_ob)
+        for ob in objects:
+            _check_deltas(ob)
     motion, path = plan_motion(context, scene, path_ob, opts)
     notes, warnings = list(motion.notes), _path_warnings(path_ob)
     sparse = opts.key_mode == "SPARSE"
     if sparse:
         for ob in objects:
-            if not is_static(ob):
+            if not (owner_is_static(scene, ob, motion.f0, motion.f1) if bones else is_static(ob)):
                 raise SplineMotionError(
-                    f"sparse keys need everything that moves {ob.name} besides its own keys (parents, constraints) "
-                    "to stand still; bake every N frames instead, or remove that animation")
+                    f"sparse keys need everything that moves {label(ob)} besides its own keys (parents, "
+                    "constraints) to stand still; bake every N frames instead, or remove that animation")
     frames = key_frames(motion.f0, motion.f1, opts.key_step)
-    tgts = read_targets(context, scene, objects, frames[:1] if sparse else frames, report_progress)
+    if bones:
+        tgts = read_bone_targets(scene, objects, frames[:1] if sparse else frames, report_progress)
+    else:
+        tgts = read_targets(context, scene, objects, frames[:1] if sparse else frames, report_progress)
     motions = _followers(motion, objects, float(getattr(opts, "spacing", 0.0)), notes)
     keys, ranges, checks, dense = {}, {}, {}, {}
     for i, ob in enumerate(objects):
         target, m = tgts[ob], motions[ob]
         if sparse:
             keys[ob], more = _sparse_keys(target, m, opts)
-            notes += [f"{ob.name}: {x}" for x in more]
+            notes += [f"{label(ob)}: {x}" for x in more]
             check = np.unique(np.round(np.linspace(m.f0, m.f1, CHECKS)))
             checks[ob] = (check, m.position(check), m.orientation(check))
         else:
@@ -292,6 +312,8 @@ def plan_bake(context, scene, objects, path_ob, opts, report_progress=None) -> P
         warning = _float32_warning(ob, keys[ob], opts.tolerance_location)
         if warning:
             warnings.append(warning)
+        if bones:
+            keys[ob] = bone_channel_keys(ob, keys[ob])
         if report_progress is not None:
             report_progress(0.5 + 0.3 * (i + 1) / len(objects))
     lags = {ob: motions[ob].lag for ob in objects}
@@ -329,17 +351,17 @@ def _followers(motion: PathMotion, objects: list, spacing: float, notes: list) -
 
     slots = recipes.rebake_slots()  # an update: every object keeps its slot of the original bake
     if slots is None or any(ob.name not in slots for ob in objects):
-        now = np.array([np.array(ob.matrix_world.translation) for ob in objects])
+        now = np.array([world_matrix(ob)[:3, 3] for ob in objects])  # an object's origin, a bone's head
         along = motion.along(motion.table.s(nearest_parameters(motion.curve, now)))
-        order = sorted(range(len(objects)), key=lambda k: (-along[k], objects[k].name))
-        slots = {objects[k].name: rank for rank, k in enumerate(order)}
+        order = sorted(range(len(objects)), key=lambda k: (-along[k], label(objects[k])))
+        slots = {label(objects[k]): rank for rank, k in enumerate(order)}
     else:
         order = sorted(range(len(objects)), key=lambda k: (slots[objects[k].name], objects[k].name))
-    if max(slots[ob.name] for ob in objects) * spacing >= motion.length and motion.wrap:
+    if max(slots[label(ob)] for ob in objects) * spacing >= motion.length and motion.wrap:
         raise SplineMotionError(f"{len(objects)} objects {spacing:g} apart need more than the whole loop "
                                 f"({motion.length:.6g}); use a smaller spacing")
-    notes.append("in order along the path: " + ", ".join(objects[k].name for k in order))
-    return {ob: replace(motion, lag=slots[ob.name] * spacing, notes=[]) for ob in objects}
+    notes.append("in order along the path: " + ", ".join(label(objects[k]) for k in order))
+    return {ob: replace(motion, lag=slots[label(ob)] * spacing, notes=[]) for ob in objects}
 
 
 CHECKS = 5  # frames at which what Blender plays is compared with the plan after writing
@@ -360,7 +382,7 @@ def _played(scene, objects, frames) -> tuple[np.ndarray, np.ndarray]:
         for i, f in enumerate(frames):
             scene.frame_set(int(f))
             for k, ob in enumerate(objects):
-                m = np.array(ob.matrix_world)
+                m = world_matrix(ob)  # a pose bone: armature.matrix_world @ pose_bone.matrix
                 pos[k, i] = m[:3, 3]
                 rot[k, i] = m[:3, :3] / np.maximum(np.linalg.norm(m[:3, :3], axis=0), 1e-300)
     finally:
@@ -394,12 +416,25 @@ def _verify(scene, plan: Plan, opts) -> str | None:
             where = frame_spans(at[miss])
             if active_constraints(ob):
                 cons = describe(suspects(ob), ob)
-                return (f"{ob.name} {what} at {where}: its constraints ({cons}) act on its own motion "
+                return (f"{label(ob)} {what} at {where}: its constraints ({cons}) act on its own motion "
                         "there; mute them (the eye icon in the "
                         "Constraints tab) or bake a range where they do not act")
-            return (f"{ob.name} {what} at {where}: something else moves it (drivers, constraints, NLA strips "
+            return (f"{label(ob)} {what} at {where}: something else moves it (drivers, constraints, NLA strips "
                     "above its action, or modifiers of its F-curves)")
     return None
+
+
+def _writes(plan: Plan) -> list[tuple]:
+    """(ID, keys, action-frame range) per ID to write: each object, and each armature
+    with the keys of all its baked bones (one write, one snapshot per armature)."""
+    out = {}
+    for ob, keys in plan.keys.items():
+        owner = ob.id_data
+        if owner in out:
+            out[owner][1].extend(keys)  # bones of one armature share its action's time: one range
+        else:
+            out[owner] = (owner, list(keys), plan.ranges[ob])
+    return list(out.values())
 
 
 def apply_plan(plan: Plan, opts, scene=None) -> int:
@@ -407,15 +442,16 @@ def apply_plan(plan: Plan, opts, scene=None) -> int:
     few frames; when it is not the plan, put every channel back and refuse. Returns
     the number of keys written."""
     total = 0
+    writes = _writes(plan)
     try:
-        for ob, keys in plan.keys.items():  # validate all before writing any
-            validate(ob, keys, plan.ranges[ob])
+        for ob, keys, rng in writes:  # validate all before writing any
+            validate(ob, keys, rng)
     except ValueError as err:
         raise SplineMotionError(str(err)) from None
-    snaps = [snapshot(ob, keys, opts.new_action) for ob, keys in plan.keys.items()]
+    snaps = [snapshot(ob, keys, opts.new_action) for ob, keys, _rng in writes]
     try:
-        for ob, keys in plan.keys.items():
-            res = write_channels(ob, keys, frame_range=plan.ranges[ob], new_action=opts.new_action)
+        for ob, keys, rng in writes:
+            res = write_channels(ob, keys, frame_range=rng, new_action=opts.new_action)
             total += res.keys_written
         why = _verify(scene, plan, opts) if scene is not None else None
     except BaseException:
@@ -443,12 +479,14 @@ def run_bake(context, scene, objects, path_ob, opts, report_progress=None, warn=
     recipes.record(scene, plan, path_ob, opts)  # live bakes: what was done, for update_bakes
     m = plan.motion
     per_frame = getattr(m.profile, "cruise_speed", getattr(m.profile, "speed_value", None))
-    names = ", ".join(ob.name for ob in plan.keys)
+    names = ", ".join(label(ob) for ob in plan.keys)
     text = (f"Baked {names} along {plan.source}: length {m.length:.6g}, frames {m.f0}..{m.f1}, "
             f"{total} keys")
     if per_frame is not None:
         cruise = " cruise" if opts.ease_in > 0 or opts.ease_out > 0 else ""
         text += f",{cruise} speed {per_frame * scene_fps(scene):.6g} per second"
+    if any(is_bone(ob) for ob in plan.keys):
+        plan.notes.append("pose-bone bakes are not stored for Update Bakes: bake again after changing the path")
     if plan.notes:
         text += "; " + "; ".join(plan.notes)
     for w in plan.warnings:
@@ -459,9 +497,22 @@ def run_bake(context, scene, objects, path_ob, opts, report_progress=None, warn=
     return text
 
 
+def named_path(scene, name: str):
+    """The path object called ``name`` (the ``path`` option): a Curve or Curves object in ``scene``."""
+    ob = bpy.data.objects.get(name)
+    if ob is None:
+        raise SplineMotionError(f"there is no object named {name!r} to use as the path")
+    if ob.type not in {"CURVE", "CURVES"}:
+        raise SplineMotionError(f"the path {name!r} is a {ob.type.lower()} object, not a Curve or Curves object")
+    if scene.objects.get(name) is None:
+        raise SplineMotionError(f"the path {name!r} is not in the scene {scene.name!r}")
+    return ob
+
+
 class SPLINE_MOTION_OT_bake_along_curve(SplineMotionOperator, bpy.types.Operator):
-    """Key the selected objects moving along the active curve at constant speed in world space (measured by exact
-    arc length), optionally turning with the path"""
+    """Key the selected objects (in Pose Mode, the selected bones) moving along a curve at constant speed in world
+    space (measured by exact arc length), optionally turning with the path: the curve named by Path, or else the
+    active one"""
 
     bl_idname = "spline_motion.bake_along_curve"
     bl_label = "Bake Along Curve"
@@ -469,24 +520,32 @@ class SPLINE_MOTION_OT_bake_along_curve(SplineMotionOperator, bpy.types.Operator
 
     @classmethod
     def poll(cls, context):
-        ob = context.active_object
-        if in_pose_mode(context):  # run() refuses with an ERROR that says why
+        if in_pose_mode(context):  # run() refuses with an ERROR that says why (no Path, no bones)
             return True
-        if ob is None or ob.type not in {"CURVE", "CURVES"}:
-            cls.poll_message_set("The active object must be the path (a Curve or Curves object), selected last")
+        if not context.selected_objects:
+            cls.poll_message_set("Select the objects to move, then the path (or name it in Path)")
             return False
-        if not any(o is not ob for o in context.selected_objects):
-            cls.poll_message_set("Select the objects to move, then the path")
-            return False
-        return True
+        return True  # run() says when neither Path nor the active object is a curve
 
     def run(self, context) -> str:
-        if in_pose_mode(context):
-            raise SplineMotionError("Bake Along Curve does not support pose bones yet: leave Pose Mode to bake "
-                                    "objects (select them, then the path last)")
         scene = context.scene
-        path_ob = context.active_object
-        objects = selected_others(context, exclude=path_ob)
+        if in_pose_mode(context):
+            if not self.path:
+                raise SplineMotionError("in Pose Mode, Bake Along Curve needs the path named in Path (the curve "
+                                        "cannot be selected in Pose Mode): set Path to a Curve or Curves object")
+            path_ob = named_path(scene, self.path)
+            objects = selected_bones(context)
+            if not objects:
+                raise SplineMotionError("no bones selected: select the bones to move along the path")
+        elif self.path:
+            path_ob = named_path(scene, self.path)
+            objects = selected_others(context, exclude=path_ob)
+        else:
+            path_ob = context.active_object
+            if path_ob is None or path_ob.type not in {"CURVE", "CURVES"}:
+                raise SplineMotionError("no path: select the objects to move, then the path last (a Curve or "
+                                        "Curves object, active), or name the path in Path")
+            objects = selected_others(context, exclude=path_ob)
         n = (scene.frame_end - scene.frame_start + 1) * max(len(objects), 1)
         with progress(context, n) as update:
             return run_bake(context, scene, objects, path_ob, self, update, warn=self.warn)

@@ -79,11 +79,12 @@ class SPLINE_MOTION_PT_main(_Base, bpy.types.Panel):
 
 
 class SPLINE_MOTION_PT_bake(_SubPanel, bpy.types.Panel):
-    """Move the selected objects along the active curve at constant speed"""
+    """Move the selected objects (in Pose Mode the selected bones) along a curve at constant speed"""
 
     bl_label = "Bake Along Curve"
 
     def draw_settings(self, layout, s) -> None:
+        layout.prop(s, "bake_path")
         _frames(layout, s)
         col = layout.column(align=True)
         col.prop(s, "timing")

@@ -124,6 +124,12 @@ def orientation_props() -> dict:
 def bake_props() -> dict:
     """Options of ``spline_motion.bake_along_curve``."""
     return {
+        "path": StringProperty(
+            name="Path", description="The name of the curve object to move along (a Curve or Curves object): when "
+            "set, every selected object, or in Pose Mode every selected bone, moves along it; empty: the active "
+            "object is the path, selected last as for Follow Path (in Pose Mode the path must be named here)",
+            default="",
+        ),
         **frame_props(),
         "timing": EnumProperty(
             name="Timing",
@@ -286,8 +292,15 @@ def _settings_annotations() -> dict:
     ann["curve_alpha"] = curve_props()["alpha"]
     ann["rotation_method"] = rotation_props()["method"]
     ann["measure_samples"] = measure_props()["samples_per_frame"]
-    for name in ("alpha", "path_source", "method", "samples_per_frame"):
+    for name in ("alpha", "path_source", "method", "samples_per_frame", "path"):
         ann.pop(name, None)
+    # Bake Along Curve's Path as a search field over the curve objects (the operator takes its name).
+    ann["bake_path"] = PointerProperty(
+        type=bpy.types.Object, name="Path", poll=lambda _settings, ob: ob.type in {"CURVE", "CURVES"},
+        description="The curve object to move along: when set, every selected object, or in Pose Mode every "
+        "selected bone, moves along it; empty: the active object is the path, selected last (in Pose Mode the "
+        "path must be set here)",
+    )
     # Live bakes (recipes.py, live.py).
     ann["auto_update"] = BoolProperty(
         name="Auto Update",
@@ -308,6 +321,7 @@ def _settings_annotations() -> dict:
 
 # Panel setting name -> operator property name, where they differ.
 RENAMED = {
+    "spline_motion.bake_along_curve": {"bake_path": "path"},
     "spline_motion.retime_motion": {"retime_alpha": "alpha", "retime_path_source": "path_source"},
     "spline_motion.keys_to_curve": {"curve_alpha": "alpha"},
     "spline_motion.smooth_rotation": {"rotation_method": "method"},
@@ -331,7 +345,10 @@ def copy_to_operator(settings, op_props, idname: str) -> None:
             continue
         src = renamed.get(name, name)
         if src in settings.bl_rna.properties:
-            setattr(op_props, name, getattr(settings, src))
+            value = getattr(settings, src)
+            if prop.type == "STRING" and not isinstance(value, str):  # an object picked in a search field
+                value = value.name if value is not None else ""
+            setattr(op_props, name, value)
 
 
 CLASSES = (SplineMotionSettings,)

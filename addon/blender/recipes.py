@@ -66,8 +66,8 @@ class SplineMotionBake(bpy.types.PropertyGroup):
 
 # ------------------------------------------------------------------ options
 def option_names() -> list[str]:
-    """Names of every option of ``bake_along_curve``."""
-    return list(properties.bake_props())
+    """Names of every option of ``bake_along_curve`` (the path is stored as the recipe's ``path``)."""
+    return [name for name in properties.bake_props() if name != "path"]
 
 
 def _plain(value):

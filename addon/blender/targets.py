@@ -153,12 +153,13 @@ def rotation_path(mode: str) -> str:
 # ------------------------------------------------------------------- reading
 def start_values(ob, data_path: str, action_frame: float) -> np.ndarray:
     """The channel's values at ``action_frame`` as its F-curves give them (the property's
-    value for components without an F-curve)."""
+    value for components without an F-curve); ``ob`` an object or a pose bone."""
     values = np.array(getattr(ob, data_path), dtype=float)
-    chans = anim.channels(ob)
+    chans = anim.channels(ob.id_data)  # a pose bone's F-curves are its armature's
+    fpath = ob.path_from_id(data_path)
     if chans is not None:
         for i in range(values.size):
-            fc = chans.find(data_path, i)
+            fc = chans.find(fpath, i)
             if fc is not None and not fc.mute:
                 values[i] = fc.evaluate(action_frame)
     return values
@@ -384,3 +385,58 @@ def read_targets(context, scene, objects, frames: np.ndarray, progress=None) -> 
 
 def read_target(context, scene, ob, frames: np.ndarray) -> Target:
     return read_targets(context, scene, [ob], frames)[ob]
+
+
+# ------------------------------------------------------------------- pose bones
+@dataclass
+class BoneTarget(Target):
+    """A pose bone (``ob``): ``maps`` from its channels to world space,
+    armature.matrix_world @ pose_bone.matrix @ inv(pose_bone.matrix_basis) per frame
+    (``bones.bones_maps``); the time of its armature's action; no delta transforms."""
+
+    @property
+    def delta_location(self) -> np.ndarray:
+        return np.zeros(3)
+
+    def location(self, world: np.ndarray) -> np.ndarray:
+        try:
+            return core_channels.location_from_world(world, self.maps, self.delta_location)
+        except ValueError:
+            raise SplineMotionError(f"the parent chain of {_label(self.ob)} has zero scale: no location can place "
+                                    "the bone") from None
+
+    def channel_quaternions(self, world_q: np.ndarray) -> np.ndarray:
+        pb = self.ob
+        if (np.array(pb.scale) <= 0).any():
+            raise SplineMotionError(
+                f"{_label(pb)} has a negative or zero scale {tuple(round(float(v), 4) for v in pb.scale)}: its axes "
+                "are mirrored, so no rotation can point them along the path; use positive scale")
+        try:
+            return core_channels.rotation_from_world(world_q, self.maps, np.array([1.0, 0.0, 0.0, 0.0]))
+        except ValueError:
+            raise SplineMotionError(
+                f"the armature {pb.id_data.name} or the parent bones of {pb.name} mirror, shear or scale unevenly "
+                "(object scale or bone scale): the bone's axes cannot follow the path exactly; apply the armature's "
+                "scale (Ctrl+A > Scale), key even scale on the parent bones, or bake without orientation") from None
+
+
+def _label(pb) -> str:
+    return f"{pb.id_data.name}: {pb.name}"
+
+
+def read_bone_targets(scene, bones: list, frames: np.ndarray, progress=None) -> dict:
+    """{pose bone: BoneTarget} over the scene ``frames`` (n,), one ``frame_set`` pass for
+    all (the current frame is restored); NLA time of each armature's action and start
+    values from its F-curves. The bones must be ones ``bones.check_location_bone`` accepts."""
+    from .bones import bones_maps
+
+    frames = np.asarray(frames, dtype=float)
+    f0, f1 = float(frames[0]), float(frames[-1])
+    maps = bones_maps(scene, bones, frames, progress)
+    targets = {}
+    for k, pb in enumerate(bones):
+        scale, offset = nla_time(pb.id_data, f0, f1)
+        a0 = scale * f0 + offset
+        start = {name: start_values(pb, name, a0) for name in _CHANNELS if name != "scale"}
+        targets[pb] = BoneTarget(pb, maps[k], scale, offset, start)
+    return targets

@@ -372,7 +372,7 @@ def snapshot(id_data, keys: list[ChannelKeys], new_action: bool = False) -> Snap
     chans = anim.channels(id_data) if action is not None else None
     existed = {(ck.data_path, ck.index): chans is not None and chans.find(ck.data_path, ck.index) is not None
                for ck in keys}
-    values = {ck.data_path: tuple(getattr(id_data, ck.data_path)) for ck in keys}
+    values = {ck.data_path: tuple(id_data.path_resolve(ck.data_path)) for ck in keys}
     in_place = action is not None and (not new_action or reuses_action(action))
     backup = action.copy() if in_place and any(existed.values()) else None
     if backup is not None:
@@ -429,4 +429,10 @@ def restore(snap: Snapshot) -> None:
     if made is not None and made.users == 0:
         bpy.data.actions.remove(made)
     for path, value in snap.values.items():
-        setattr(id_data, path, value)
+        _set_path(id_data, path, value)
+
+
+def _set_path(id_data, data_path: str, value) -> None:
+    """``id_data.<data_path> = value`` for a plain name or a nested path (``pose.bones["B"].location``)."""
+    owner, dot, name = data_path.rpartition(".")
+    setattr(id_data.path_resolve(owner) if dot else id_data, name, value)
