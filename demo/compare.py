@@ -70,10 +70,20 @@ def world_quaternions(scene, ob, f0: int, f1: int) -> np.ndarray:
     return out
 
 
+def bone_quaternions(scene, arm, bone: str, f0: int, f1: int) -> np.ndarray:
+    """World orientations (n, 4) of a pose bone (``arm.matrix_world @ pose_bone.matrix``) at frames f0..f1."""
+    out = np.empty((f1 - f0 + 1, 4))
+    for i, f in enumerate(range(f0, f1 + 1)):
+        scene.frame_set(f)
+        out[i] = (arm.matrix_world @ arm.pose.bones[bone].matrix).to_quaternion()
+    return out
+
+
 def turn_angles(q: np.ndarray) -> np.ndarray:
     """Angle (degrees) turned from each frame to the next (q and -q the same rotation)."""
-    dots = np.abs(np.einsum("ij,ij->i", q[:-1], q[1:]))
-    return np.degrees(2 * np.arccos(np.clip(dots, -1.0, 1.0)))
+    a, b = q[:-1], np.where((np.einsum("ij,ij->i", q[:-1], q[1:]) < 0)[:, None], -q[1:], q[1:])
+    # the atan2 form: exact for small turns, where arccos of the dot product loses digits
+    return np.degrees(4 * np.arctan2(np.linalg.norm(a - b, axis=1), np.linalg.norm(a + b, axis=1)))
 
 
 def table(rows: list[Figures]) -> str:
@@ -89,6 +99,18 @@ def table(rows: list[Figures]) -> str:
                  "the scene (1 = perfectly even); step spread: the largest relative deviation of a per-frame step "
                  "from the mean; off curve: largest distance from the true curve; travel err: largest error of the "
                  "distance travelled by frame k against k/N of the length (scene units).")
+    return "\n".join(lines)
+
+
+def turn_table(rows: list[tuple[str, str, np.ndarray]]) -> str:
+    """Rotation figures: (object, method, per-frame turns in degrees) per row."""
+    head = f"{'object':<14} {'rotation':<16} {'total turn':>11} {'peak deg/frame':>15} {'angular speed max/min':>22}"
+    lines = [head, "-" * len(head)]
+    for name, method, turns in rows:
+        ratio = turns.max() / turns.min() if turns.min() > 0 else float("inf")
+        lines.append(f"{name:<14} {method:<16} {turns.sum():>11.1f} {turns.max():>15.3f} {ratio:>22.3f}")
+    lines.append("turns as Blender plays them (world orientation per frame); a key stored as -q makes the keyed "
+                 "quaternion F-curves turn the long way.")
     return "\n".join(lines)
 
 

@@ -38,7 +38,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def run(args: argparse.Namespace) -> dict:
-    """The whole demo; returns the figures (rows, prop turns) and the files written."""
+    """The whole demo; returns the figures (rows, prop and forearm turns) and the files written."""
     out_dir = Path(args.output).resolve()
     out_dir.mkdir(parents=True, exist_ok=True)
     frames = (1, 1 + args.frames)
@@ -50,6 +50,7 @@ def run(args: argparse.Namespace) -> dict:
         scene = bpy.context.scene
         # the prop as keyed: Blender interpolates quaternion components, so the -q key spins it the long way
         keyed_turns = compare.turn_angles(compare.world_quaternions(scene, bpy.data.objects["Prop"], *frames))
+        arm_keyed = compare.turn_angles(compare.bone_quaternions(scene, bpy.data.objects["Arm"], "Forearm", *frames))
         src = out_dir / "demo_scene.blend"
         result = out_dir / "spline_motion_demo.blend"
         bpy.ops.wm.save_as_mainfile(filepath=str(src))
@@ -60,6 +61,7 @@ def run(args: argparse.Namespace) -> dict:
         _cli(["bake", str(result), "--objects", "Camera", "--curve", "Camera Path", "--orientation", "follow",
               "--forward=-Z", "--up=Y", "-o", str(result), "--overwrite"])
         _cli(["smooth", str(result), "--objects", "Prop", "-o", str(result), "--overwrite"])
+        _cli(["smooth", str(result), "--objects", "Arm", "--bones", "Forearm", "-o", str(result), "--overwrite"])
 
         # live bakes: the road is edited after the bake; rebake puts the car on the new road
         bpy.ops.wm.open_mainfile(filepath=str(result))
@@ -82,12 +84,13 @@ def run(args: argparse.Namespace) -> dict:
             compare.measure(scene, ob["Camera"], ob["Camera Path"], "Spline Motion bake (NURBS)", *frames),
         ]
         smooth_turns = compare.turn_angles(compare.world_quaternions(scene, ob["Prop"], *frames))
+        arm_smooth = compare.turn_angles(compare.bone_quaternions(scene, ob["Arm"], "Forearm", *frames))
         print()
         print(compare.table(rows + [live]))
         print()
-        print(f"Prop (quaternion keys with a sign flip): total turn {keyed_turns.sum():.1f} deg as keyed "
-              f"(largest per-frame turn {keyed_turns.max():.2f} deg), {smooth_turns.sum():.1f} deg after "
-              f"smooth_rotation (largest per-frame turn {smooth_turns.max():.2f} deg)")
+        print(compare.turn_table([("Prop", "as keyed", keyed_turns), ("Prop", "smooth_rotation", smooth_turns),
+                                  ("Arm: Forearm", "as keyed", arm_keyed),
+                                  ("Arm: Forearm", "smooth_rotation", arm_smooth)]))
         if not args.no_plot:
             png = out_dir / "speed.png"
             compare.plot(rows[:2], png)
@@ -96,4 +99,5 @@ def run(args: argparse.Namespace) -> dict:
     finally:
         addon.unregister()
     return {"rows": rows, "keyed_turns": keyed_turns, "smooth_turns": smooth_turns, "blend": result, "rebaked": live,
+            "arm_keyed_turns": arm_keyed, "arm_smooth_turns": arm_smooth,
             "plot": None if args.no_plot else out_dir / "speed.png"}

@@ -10,6 +10,9 @@
   ``Camera`` baked along it looking forward.
 - ``Prop``: a spinning prop keyed with quaternions, one key stored as -q (a sign flip
   that makes Blender spin it the long way round), smoothed by Spline Motion.
+- ``Arm``: a small rig (Add > Armature, two bones made in Edit Mode: Upper -> Forearm),
+  the forearm keyed with quaternions turning 80 degrees per key about its own axis,
+  one key stored as -q; its pose bone is smoothed by Spline Motion (``smooth --bones``).
 """
 
 from __future__ import annotations
@@ -128,6 +131,38 @@ def spinning_prop(scene, frames: tuple[int, int]):
     return prop
 
 
+ARM_TURN = 80.0  # degrees per key of the forearm
+ARM_KEYS = 5
+
+
+def arm_rig(scene, frames: tuple[int, int]):
+    """The rig ``Arm`` (moved and turned) with Upper -> Forearm (connected), the
+    forearm's quaternion keys turning ``ARM_TURN`` degrees per key about a tilted axis,
+    the third key stored as -q. Left in Object Mode."""
+    bpy.ops.object.armature_add(location=(6.0, -4.0, 0.0), rotation=(0.0, 0.0, 0.5))
+    arm = bpy.context.active_object
+    arm.name = "Arm"
+    bpy.ops.object.mode_set(mode="EDIT")
+    upper = arm.data.edit_bones[0]
+    upper.name = "Upper"
+    upper.head, upper.tail = (0.0, 0.0, 0.0), (0.0, 0.0, 1.5)
+    fore = arm.data.edit_bones.new("Forearm")
+    fore.head, fore.tail = (0.0, 0.0, 1.5), (0.0, 1.2, 2.0)
+    fore.parent, fore.use_connect = upper, True
+    bpy.ops.object.mode_set(mode="POSE")
+    pb = arm.pose.bones["Forearm"]
+    axis = np.array([0.2, 1.0, 0.3])
+    axis /= np.linalg.norm(axis)
+    key_frames = np.linspace(frames[0], frames[1], ARM_KEYS).round().astype(int)
+    for i, f in enumerate(key_frames):
+        angle = np.radians(ARM_TURN) * i
+        q = np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])
+        pb.rotation_quaternion = -q if i == 2 else q
+        pb.keyframe_insert("rotation_quaternion", frame=int(f))
+    bpy.ops.object.mode_set(mode="OBJECT")
+    return arm
+
+
 def build(frames: tuple[int, int] = (1, 250), fps: int = 24):
     """A fresh scene with every demo object; returns the scene."""
     bpy.ops.wm.read_factory_settings(use_empty=True)
@@ -142,6 +177,7 @@ def build(frames: tuple[int, int] = (1, 250), fps: int = 24):
     cam = _link(bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera")), scene)
     scene.camera = cam
     spinning_prop(scene, frames)
+    arm_rig(scene, frames)
     light = _link(bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN")), scene)
     light.rotation_euler = (0.6, 0.2, 0.4)
     return scene

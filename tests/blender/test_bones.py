@@ -273,12 +273,12 @@ def test_bone_without_rotation_keys_is_named(scene):
     assert scene_fingerprint() == before
 
 
-def test_bake_refuses_pose_mode(scene):
+def test_bake_in_pose_mode_needs_the_path_named(scene):
     arm = make_rig(scene)
     key_mid(arm, sign_flip_keys())
     select_bones(arm, {"Mid"})
     before = scene_fingerprint()
-    with pytest.raises(RuntimeError, match="Error: Bake Along Curve does not support pose bones yet"):
+    with pytest.raises(RuntimeError, match="Error: in Pose Mode, Bake Along Curve needs the path named in Path"):
         bpy.ops.spline_motion.bake_along_curve()
     assert scene_fingerprint() == before
 

@@ -393,3 +393,27 @@ def test_unselected_bones_keep_their_pose(scene):
     assert bpy.ops.spline_motion.bake_along_curve(path="Road") == {"FINISHED"}
     for n, heads in before.items():
         assert np.array_equal(played(scene, arm, n, frames)[0], heads)
+
+
+def test_path_property_moves_every_selected_object(scene):
+    """Object Mode with Path set: the active object need not be the path; every selected object moves."""
+    path = make_path()
+    bpy.ops.object.select_all(action="DESELECT")
+    movers = []
+    for name in ("A", "B"):
+        bpy.ops.mesh.primitive_cube_add(location=(3.0, 0.0, 0.0))
+        bpy.context.active_object.name = name
+        movers.append(bpy.context.active_object)
+    movers[0].select_set(True)  # both selected, B active (no curve active: the old rule has no path)
+    with pytest.raises(RuntimeError, match="no path: select the objects to move, then the path last"):
+        bpy.ops.spline_motion.bake_along_curve()
+    assert bpy.ops.spline_motion.bake_along_curve(path="Road") == {"FINISHED"}
+    frames = np.arange(F0, F1 + 1)
+    truth = BezierTruth(path)
+    for ob in movers:
+        heads = []
+        for f in frames:
+            scene.frame_set(int(f))
+            heads.append(np.array(ob.matrix_world.translation))
+        check_on_path(truth, np.array(heads), frames)
+    assert path.animation_data is None  # the path itself is not baked

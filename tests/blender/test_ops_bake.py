@@ -458,9 +458,6 @@ def test_failed_bake_leaves_the_scene_unchanged(scene, case):
         path.data.splines[0].bezier_points[1].co = (math.nan, 0, 0)
     select([mover, path], active)
     before = scene_state()
-    if case == "no_curve_active":
-        assert not bpy.ops.spline_motion.bake_along_curve.poll()
-        return
     with pytest.raises(RuntimeError) as err:
         bpy.ops.spline_motion.bake_along_curve(**kwargs)
     assert len(str(err.value)) > 20
