@@ -208,9 +208,14 @@ def test_bone_head_along_a_rotated_scaled_bezier(scene):
     assert arm.mode == "POSE" and bpy.context.active_object == arm
 
 
-def test_follow_path_points_the_bone_along_the_tangent(scene):
+ROTATION_PATHS = {"QUATERNION": "rotation_quaternion", "XZY": "rotation_euler", "AXIS_ANGLE": "rotation_axis_angle"}
+
+
+@pytest.mark.parametrize("mode", list(ROTATION_PATHS))
+def test_follow_path_points_the_bone_along_the_tangent(scene, mode):
     path = make_path()
     arm = make_rig()
+    arm.pose.bones["Tip"].rotation_mode = mode
     select_bones(arm, {"Tip"})
     others = fcurves(arm, skip=TIP)
     assert bpy.ops.spline_motion.bake_along_curve(path="Road", orientation="FOLLOW") == {"FINISHED"}
@@ -220,7 +225,7 @@ def test_follow_path_points_the_bone_along_the_tangent(scene):
     check_on_path(truth, heads, frames)
     _, _, tangent = truth.project(heads)
     assert angles(ys, tangent).max() < 1e-5  # the bone's length (its Y axis) along the path
-    assert len(anim.channels(arm).find(f"{TIP}.rotation_quaternion", 0).keyframe_points) == len(frames)
+    assert len(anim.channels(arm).find(f"{TIP}.{ROTATION_PATHS[mode]}", 0).keyframe_points) == len(frames)
     assert fcurves(arm, skip=TIP) == others
 
 
@@ -255,14 +260,17 @@ def test_sparse_keys_on_a_bone_with_a_still_chain(scene):
     for pb in arm.pose.bones:
         pb.rotation_quaternion = (1, 0, 0, 0)
     select_bones(arm, {"Tip"})
-    tol = 1e-4
-    assert bpy.ops.spline_motion.bake_along_curve(path="Road", key_mode="SPARSE", tolerance_location=tol) == {
-        "FINISHED"}
-    n = len(anim.channels(arm).find(f"{TIP}.location", 0).keyframe_points)
-    assert n < (F1 - F0 + 1) / 3
+    tol, rtol = 1e-4, 1e-3
+    assert bpy.ops.spline_motion.bake_along_curve(path="Road", key_mode="SPARSE", tolerance_location=tol,
+                                                  orientation="FOLLOW", tolerance_rotation=rtol) == {"FINISHED"}
+    for channel in ("location", "rotation_quaternion"):
+        n = len(anim.channels(arm).find(f"{TIP}.{channel}", 0).keyframe_points)
+        assert n < (F1 - F0 + 1) / 3
     frames = np.arange(F0, F1 + 1)
     truth = BezierTruth(path)
-    off, s, _ = truth.project(played(scene, arm, "Tip", frames)[0])
+    heads, ys = played(scene, arm, "Tip", frames)
+    off, s, tangent = truth.project(heads)
+    assert angles(ys, tangent).max() < 1.05 * rtol + 1e-5
     assert off.max() < tol + 1e-5 * truth.length
     assert np.abs(s - truth.length * (frames - F0) / (F1 - F0)).max() < 1.05 * tol + 1e-5 * truth.length
 
