@@ -486,7 +486,12 @@ def run_bake(context, scene, objects, path_ob, opts, report_progress=None, warn=
         cruise = " cruise" if opts.ease_in > 0 or opts.ease_out > 0 else ""
         text += f",{cruise} speed {per_frame * scene_fps(scene):.6g} per second"
     if any(is_bone(ob) for ob in plan.keys):
-        plan.notes.append("pose-bone bakes are not stored for Update Bakes: bake again after changing the path")
+        why = "pose-bone bakes are not stored for Update Bakes: bake again after changing the path"
+        settings = getattr(scene, "spline_motion", None)
+        if settings is not None and settings.auto_update:  # the user expects them to follow: say so loudly
+            plan.warnings.append(f"{why} (Auto Update does not follow them)")
+        else:
+            plan.notes.append(why)
     if plan.notes:
         text += "; " + "; ".join(plan.notes)
     for w in plan.warnings:
