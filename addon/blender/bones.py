@@ -9,10 +9,14 @@ by bone name (``PoseBone.path_from_id``; for an object it gives the plain name).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import bpy
 import numpy as np
 
+from ..core import channels as core_channels
 from .errors import SplineMotionError
+from .targets import Target, active_constraints, nla_time, start_values
 
 
 def in_pose_mode(context) -> bool:
@@ -66,8 +70,6 @@ def check_location_bone(pb, what: str) -> None:
     as its pose does (Local Location off, Inherit Rotation off, Inherit Scale not Full),
     constraints on it or IK in its armature (the pose then depends on its channels),
     or a locked location."""
-    from .targets import active_constraints
-
     bone, name = pb.bone, label(pb)
     if bone.use_connect:
         raise SplineMotionError(
@@ -225,3 +227,51 @@ def bone_channel_keys(pb, keys: list) -> list:
     from dataclasses import replace
 
     return [replace(k, data_path=pb.path_from_id(k.data_path), group=pb.name) for k in keys]
+
+
+@dataclass
+class BoneTarget(Target):
+    """A pose bone (``ob``) in the target model (``targets.Target``): ``maps`` from its
+    channels to world space, armature.matrix_world @ pose_bone.matrix @
+    inv(pose_bone.matrix_basis) per frame (``bones_maps``); the time of its armature's
+    action; no delta transforms."""
+
+    @property
+    def delta_location(self) -> np.ndarray:
+        return np.zeros(3)
+
+    def location(self, world: np.ndarray) -> np.ndarray:
+        return to_location(self.ob, world, self.maps)
+
+    def channel_quaternions(self, world_q: np.ndarray) -> np.ndarray:
+        pb = self.ob
+        if (np.array(pb.scale) <= 0).any():
+            raise SplineMotionError(
+                f"{label(pb)} has a negative or zero scale {tuple(round(float(v), 4) for v in pb.scale)}: its axes "
+                "are mirrored, so no rotation can point them along the path; use positive scale")
+        try:
+            return core_channels.rotation_from_world(world_q, self.maps, np.array([1.0, 0.0, 0.0, 0.0]))
+        except ValueError:
+            raise SplineMotionError(
+                f"the armature {pb.id_data.name} or the parent bones of {pb.name} mirror, shear or scale unevenly "
+                "(object scale or bone scale): the bone's axes cannot follow the path exactly; apply the armature's "
+                "scale (Ctrl+A > Scale), key even scale on the parent bones, or bake without orientation") from None
+
+
+_START_CHANNELS = ("location", "rotation_euler", "rotation_quaternion", "rotation_axis_angle")
+
+
+def read_bone_targets(scene, bones: list, frames: np.ndarray, progress=None) -> dict:
+    """{pose bone: BoneTarget} over the scene ``frames`` (n,), one ``frame_set`` pass for
+    all (the current frame is restored); NLA time of each armature's action and start
+    values from its F-curves. For bones ``check_location_bone`` accepts."""
+    frames = np.asarray(frames, dtype=float)
+    f0, f1 = float(frames[0]), float(frames[-1])
+    maps = bones_maps(scene, bones, frames, progress)
+    targets = {}
+    for k, pb in enumerate(bones):
+        scale, offset = nla_time(pb.id_data, f0, f1)
+        a0 = scale * f0 + offset
+        start = {name: start_values(pb, name, a0) for name in _START_CHANNELS}
+        targets[pb] = BoneTarget(pb, maps[k], scale, offset, start)
+    return targets

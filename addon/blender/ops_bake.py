@@ -23,6 +23,7 @@ from .bones import (
     is_bone,
     label,
     owner_is_static,
+    read_bone_targets,
     selected_bones,
     world_matrix,
 )
@@ -36,7 +37,6 @@ from .targets import (
     frame_spans,
     is_animated,
     is_static,
-    read_bone_targets,
     read_targets,
     rotation_path,
     suspects,
