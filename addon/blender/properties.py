@@ -281,6 +281,11 @@ def measure_props() -> dict:
     }
 
 
+def _is_curve(_settings, ob) -> bool:
+    """Poll of the panel's Path search field: only Curve and Curves objects."""
+    return ob.type in {"CURVE", "CURVES"}
+
+
 def _settings_annotations() -> dict:
     ann = {}
     for fn in (bake_props, retime_props, rotation_props, curve_props, measure_props):
@@ -294,9 +299,12 @@ def _settings_annotations() -> dict:
     ann["measure_samples"] = measure_props()["samples_per_frame"]
     for name in ("alpha", "path_source", "method", "samples_per_frame", "path"):
         ann.pop(name, None)
-    # Bake Along Curve's Path as a search field over the curve objects (the operator takes its name).
+    # Bake Along Curve's Path as a search field over the curve objects (the operator takes its name). bpy 4.x
+    # crashes at interpreter exit after a PointerProperty with a Python poll was registered (seen with 4.2.23,
+    # even after unregister): there the field lists every object, and the bake refuses one that is no curve.
+    poll = {"poll": _is_curve} if bpy.app.version >= (5, 0, 0) else {}
     ann["bake_path"] = PointerProperty(
-        type=bpy.types.Object, name="Path", poll=lambda _settings, ob: ob.type in {"CURVE", "CURVES"},
+        type=bpy.types.Object, name="Path", **poll,
         description="The curve object to move along: when set, every selected object, or in Pose Mode every "
         "selected bone, moves along it; empty: the active object is the path, selected last (in Pose Mode the "
         "path must be set here)",

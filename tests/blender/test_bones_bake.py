@@ -451,3 +451,19 @@ def test_bone_bakes_are_not_stored_and_auto_update_says_so(scene):
     warnings.clear()
     text = run_bake(bpy.context, scene, [arm.pose.bones["Tip"]], path, opts, warn=warnings.append)
     assert not warnings and "pose-bone bakes are not stored for Update Bakes" in text
+
+
+def test_panel_path_field_hands_the_curve_name_to_the_button(scene):
+    """The panel's Path (an object picked in a search field) reaches the operator as the object's name."""
+    from addon.blender.properties import copy_to_operator
+
+    path = make_path()
+    s = scene.spline_motion
+    props = type("OperatorProperties", (), {})()
+    props.bl_rna = bpy.ops.spline_motion.bake_along_curve.get_rna_type()
+    s.bake_path = path
+    copy_to_operator(s, props, "spline_motion.bake_along_curve")
+    assert props.path == "Road"
+    s.bake_path = None
+    copy_to_operator(s, props, "spline_motion.bake_along_curve")
+    assert props.path == ""
