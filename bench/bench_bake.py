@@ -12,12 +12,20 @@
 Accuracy of the two bakes is measured from the written keys against the true curve
 (exact arc length of Blender's own spline): the largest deviation of a per-frame step
 from the mean (relative) and the largest distance from the curve (relative to L).
-Needs the bpy module.
+
+The operator's time is split by stage (read targets, compute, validate, snapshot,
+write, the after-write check, the live-bake record), each the best over the runs, and
+set beside the floor: the same 60,006 keys written with ``keyframe_points.add`` and one
+``foreach_set("co")`` per channel alone, and the least a dense bake writes (that, plus
+LINEAR interpolation and Blender's automatic handles). The machine is shared and noisy:
+``nla.bake``, the operator and the floors are timed in interleaved rounds in one process
+and each ratio is of the best times. Needs the bpy module.
 """
 
 from __future__ import annotations
 
 import time
+from contextlib import contextmanager
 from types import SimpleNamespace
 
 import numpy as np
@@ -27,6 +35,21 @@ from .timing import Row, best_time
 FRAMES = 10_000
 SUBSET = 500  # frames of the keyframe_insert loop actually timed
 SECTION = "bake 10k frames loc+rot"
+ROUNDS = 5  # interleaved rounds of nla.bake / the operator / the floors
+PER_ROUND = 3  # operator and floor calls per round
+
+# The stages of ``run_bake``, as (module attribute, row name); the time of each call is
+# recorded while the operator runs (``_stage_timers``).
+STAGES = (
+    ("read_targets", "read targets (parents, NLA time, start values)"),
+    ("plan_bake", "compute (path, arc length, frames, channel values)"),
+    ("validate", "validate the keys"),
+    ("snapshot", "snapshot (to put the channels back on refusal)"),
+    ("write_channels", "write (add, foreach_set, handles)"),
+    ("_verify", "check what Blender plays (frame_set)"),
+    ("discard", "discard the snapshot"),
+    ("record", "record the live-bake recipe (fingerprints)"),
+)
 
 
 def _road(bpy, scene):
@@ -81,11 +104,105 @@ def _accuracy(road, world: np.ndarray) -> dict:
     return {"step_spread": float(np.abs(steps / steps.mean() - 1).max()), "off_curve_rel": float(off / table.length)}
 
 
+@contextmanager
+def _stage_timers(ops_bake, recipes):
+    """Record the wall time of every call of each ``STAGES`` function while the block
+    runs: yields {attribute: [seconds, ...]}."""
+    times = {name: [] for name, _ in STAGES}
+    saved = []
+
+    def timed(fn, name):
+        def call(*args, **kwargs):
+            start = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                times[name].append(time.perf_counter() - start)
+        return call
+
+    for name, _ in STAGES:
+        mod = recipes if name == "record" else ops_bake
+        saved.append((mod, name, getattr(mod, name)))
+        setattr(mod, name, timed(getattr(mod, name), name))
+    try:
+        yield times
+    finally:
+        for mod, name, fn in saved:
+            setattr(mod, name, fn)
+
+
+def _floor_writers(bpy, scene, keys):
+    """(co alone, co + LINEAR + handles): write ``keys`` (ChannelKeys) into fresh F-curves
+    of another object with nothing but ``keyframe_points.add`` and ``foreach_set`` (the
+    second adds the interpolation and Blender's automatic handles, what a dense bake
+    needs at the least)."""
+    from addon.blender import anim
+
+    ob = bpy.data.objects.new("Floor", None)
+    scene.collection.objects.link(ob)
+    chans = anim.channels(ob, create=True)
+    fcs = [chans.new(k.data_path, k.index, "Floor") for k in keys]
+    cos = [np.stack([k.frames, k.values], axis=-1).astype(np.float32).ravel() for k in keys]
+    linear = [np.full(k.frames.size, 1, np.int32) for k in keys]
+
+    def co_alone():
+        for fc, co in zip(fcs, cos):
+            kp = fc.keyframe_points
+            kp.clear()
+            kp.add(co.size // 2)
+            kp.foreach_set("co", co)
+
+    def dense():
+        for fc, co, lin in zip(fcs, cos, linear):
+            kp = fc.keyframe_points
+            kp.clear()
+            kp.add(co.size // 2)
+            kp.foreach_set("co", co)
+            kp.foreach_set("interpolation", lin)
+            kp.handles_recalc()
+
+    return co_alone, dense
+
+
+def _follow_path_baker(bpy, scene, road):
+    """Blender's own: Follow Path with a linear offset, baked with nla.bake (visual keying).
+    Returns (bake, the object)."""
+    from addon.blender import anim
+
+    fp = bpy.data.objects.new("FollowPath", None)
+    scene.collection.objects.link(fp)
+    con = fp.constraints.new("FOLLOW_PATH")
+    con.target = road
+    con.use_fixed_location = True
+    con.use_curve_follow = True
+    for f, v in ((1, 0.0), (1 + FRAMES, 1.0)):
+        con.offset_factor = v
+        fp.keyframe_insert(f'constraints["{con.name}"].offset_factor', frame=f)
+    for fc in anim.channels(fp):
+        for kp in fc.keyframe_points:
+            kp.interpolation = "LINEAR"
+    road.update_tag(refresh={"DATA"})
+    bpy.context.view_layer.update()
+
+    def nla_bake():
+        chans = anim.channels(fp)  # start from the Follow Path setup alone each time
+        for fc in chans:
+            if not fc.data_path.startswith("constraints"):
+                chans.remove(fc)
+        for o in bpy.context.view_layer.objects:
+            o.select_set(o is fp)
+        bpy.context.view_layer.objects.active = fp
+        bpy.ops.nla.bake(frame_start=1, frame_end=1 + FRAMES, only_selected=True, visual_keying=True,
+                         clear_constraints=False, use_current_action=True, bake_types={"OBJECT"})
+
+    return nla_bake, fp
+
+
 def run() -> list[Row]:
     import bpy
 
     import addon
-    from addon.blender import cli, ops_bake, properties
+    from addon.blender import cli, ops_bake, properties, recipes
 
     addon.register()
     try:
@@ -94,55 +211,36 @@ def run() -> list[Row]:
         scene.collection.objects.link(mover)
         opts = cli.defaults(properties.bake_props())
         opts.orientation = "FOLLOW"
-        ctx = bpy.context
-
-        def compute():
-            return ops_bake.plan_bake(ctx, scene, [mover], road, opts)
-
-        plan = compute()
-        t_compute = best_time(compute, repeat=7)
-        t_write = best_time(lambda: ops_bake.apply_plan(plan, opts), repeat=7)
-        t_ours = best_time(lambda: ops_bake.run_bake(ctx, scene, [mover], road, opts), repeat=7)
         opts_loc = cli.defaults(properties.bake_props())
+        ctx = bpy.context
+        plan = ops_bake.plan_bake(ctx, scene, [mover], road, opts)
+        n_keys = sum(k.frames.size for k in plan.keys[mover])
+
+        def ours():
+            ops_bake.run_bake(ctx, scene, [mover], road, opts)
+
+        co_alone, dense = _floor_writers(bpy, scene, plan.keys[mover])
+        nla_bake, fp = _follow_path_baker(bpy, scene, road)
+        ours()  # first calls (imports, caches) are not timed
+        nla_bake()
+        best = {"nla": [], "ours": [], "co": [], "dense": []}
+        with _stage_timers(ops_bake, recipes) as stages:
+            for _ in range(ROUNDS):
+                best["nla"].append(best_time(nla_bake, repeat=1))
+                best["ours"].append(best_time(ours, repeat=PER_ROUND))
+                best["co"].append(best_time(co_alone, repeat=PER_ROUND))
+                best["dense"].append(best_time(dense, repeat=PER_ROUND))
+        t_nla, t_ours, t_co, t_dense = (min(best[k]) for k in ("nla", "ours", "co", "dense"))
+        t_stage = {name: min(times) for name, times in stages.items()}
+        t_stage["plan_bake"] -= t_stage["read_targets"]  # compute: plan_bake without read_targets
         t_loc = best_time(lambda: ops_bake.run_bake(ctx, scene, [mover], road, opts_loc), repeat=3)
-        ops_bake.run_bake(ctx, scene, [mover], road, opts)
+
+        ours()
         ours_acc = _accuracy(road, _key_values(mover, "location", 3))
         exact = np.stack([k.values for k in plan.keys[mover][:3]], axis=1)  # float64, before the F-curves
         floor = _accuracy(road, exact.astype(np.float32).astype(float))
         ours_acc["float32_floor_step_spread"] = floor["step_spread"]
-        n_keys = sum(k.frames.size for k in plan.keys[mover])
-
-        # Blender's own: Follow Path with a linear offset, baked with nla.bake (visual keying)
-        fp = bpy.data.objects.new("FollowPath", None)
-        scene.collection.objects.link(fp)
-        con = fp.constraints.new("FOLLOW_PATH")
-        con.target = road
-        con.use_fixed_location = True
-        con.use_curve_follow = True
-        for f, v in ((1, 0.0), (1 + FRAMES, 1.0)):
-            con.offset_factor = v
-            fp.keyframe_insert(f'constraints["{con.name}"].offset_factor', frame=f)
-        from addon.blender import anim
-
-        for fc in anim.channels(fp):
-            for kp in fc.keyframe_points:
-                kp.interpolation = "LINEAR"
-        road.update_tag(refresh={"DATA"})
-        bpy.context.view_layer.update()
-        for o in bpy.context.view_layer.objects:
-            o.select_set(o is fp)
-        bpy.context.view_layer.objects.active = fp
-
-        def nla_bake():
-            chans = anim.channels(fp)  # start from the Follow Path setup alone each time
-            for fc in chans:
-                if not fc.data_path.startswith("constraints"):
-                    chans.remove(fc)
-            bpy.ops.nla.bake(frame_start=1, frame_end=1 + FRAMES, only_selected=True, visual_keying=True,
-                             clear_constraints=False, use_current_action=True, bake_types={"OBJECT"})
-
-        t_nla = best_time(nla_bake, repeat=2)
-        con.mute = True  # read the keys Blender baked, not the constraint
+        fp.constraints[0].mute = True  # read the keys Blender baked, not the constraint
         nla_acc = _accuracy(road, _key_values(fp, "location", 3))
 
         # a keyframe_insert loop writing our values, on a subset
@@ -168,18 +266,27 @@ def run() -> list[Row]:
         addon.unregister()
 
     base = "Blender nla.bake of Follow Path"
-    return [
-        Row(SECTION, base, t_nla, extra={"frames": FRAMES, **nla_acc}),
+    floor_name = "floor: add + foreach_set co alone (same keys)"
+    rows = [
+        Row(SECTION, base, t_nla, extra={"frames": FRAMES, "rounds": ROUNDS, **nla_acc}),
         Row(SECTION, "keyframe_insert loop (same values)", t_loop, baseline=base, scale=len(frames) / SUBSET),
+        Row(SECTION, floor_name, t_co, extra={"keys": n_keys}),
+        Row(SECTION, "floor + LINEAR + Blender's handles (dense least)", t_dense, baseline=floor_name),
         Row(SECTION, "Spline Motion bake_along_curve", t_ours, baseline=base,
-            extra={"keys": n_keys, "compute_ms": t_compute * 1e3, "write_ms": t_write * 1e3,
-                   "x_faster_than_nla_bake": t_nla / t_ours, "x_faster_than_keyframe_insert": t_loop / t_ours,
+            extra={"keys": n_keys, "compute_ms": t_stage["plan_bake"] * 1e3,
+                   "write_ms": t_stage["write_channels"] * 1e3,
+                   "x_faster_than_nla_bake": t_nla / t_ours, "x_of_write_floor": t_ours / t_co,
+                   "x_of_dense_floor": t_ours / t_dense, "x_faster_than_keyframe_insert": t_loop / t_ours,
                    **ours_acc}),
-        Row(SECTION, "  of which compute (read, arc length, frames)", t_compute, baseline=base),
-        Row(SECTION, "  of which write (bulk foreach_set)", t_write, baseline=base),
+    ]
+    rows += [Row(SECTION, f"  stage: {label}", t_stage[name], baseline=floor_name) for name, label in STAGES]
+    rows += [
+        Row(SECTION, "  stages not listed (report, glue)", max(t_ours - sum(t_stage.values()), 0.0),
+            baseline=floor_name),
         Row(SECTION, "Spline Motion bake_along_curve, location only", t_loc, baseline=base,
             extra={"x_faster_than_nla_bake": t_nla / t_loc}),
     ]
+    return rows
 
 
 if __name__ == "__main__":  # pragma: no cover

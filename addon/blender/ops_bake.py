@@ -415,7 +415,8 @@ def apply_plan(plan: Plan, opts, scene=None) -> int:
     snaps = [snapshot(ob, keys, opts.new_action) for ob, keys in plan.keys.items()]
     try:
         for ob, keys in plan.keys.items():
-            res = write_channels(ob, keys, frame_range=plan.ranges[ob], new_action=opts.new_action)
+            res = write_channels(ob, keys, frame_range=plan.ranges[ob], new_action=opts.new_action,
+                                 validated=True)
             total += res.keys_written
         why = _verify(scene, plan, opts) if scene is not None else None
     except BaseException:

@@ -12,8 +12,8 @@ Two kinds of keys:
   baked value at each key and a straight line in between, which is the honest reading
   of a sample every frame or every N frames (a Bezier segment with automatic handles
   would invent an ease between two samples). The handles are Blender's own automatic
-  ones (AUTO_CLAMPED, computed by ``fc.update()``), so switching the keys to Bezier in
-  the Graph Editor gives Blender's usual smooth curve through the samples.
+  ones (AUTO_CLAMPED, computed by Blender's ``handles_recalc``), so switching the keys to
+  Bezier in the Graph Editor gives Blender's usual smooth curve through the samples.
 - sparse (``slopes`` given): BEZIER interpolation with FREE handles at one third of the
   key spacing in time, so each segment is exactly the cubic Hermite with those values
   and slopes (what ``addon.core.keyfit`` fits).
@@ -214,7 +214,7 @@ def _new_rows(ck: ChannelKeys, enums: dict) -> dict[str, np.ndarray]:
     co = np.stack([ck.frames, ck.values], axis=-1)
     if ck.slopes is None:
         kind, interp = enums["AUTO_CLAMPED"], enums["LINEAR"]
-        left = right = co  # placeholders: fc.update() computes the automatic handles
+        left = right = co  # placeholders: Blender computes the automatic handles
     else:
         kind, interp = enums["FREE"], enums["BEZIER"]
         left, right = hermite_handles(ck.frames, ck.values, ck.slopes, ck.slopes_left)
@@ -231,20 +231,17 @@ def _write_channel(fc, ck: ChannelKeys, lo: float, hi: float, enums: dict) -> in
     """Replace the keys of ``fc`` inside [lo, hi] by ``ck``; returns how many were replaced.
 
     Without keys to keep (a new channel, or all its keys inside the range) only what
-    differs from Blender's new-key defaults is set, then ``fc.update()`` computes the
+    differs from Blender's new-key defaults is set, then ``handles_recalc()`` computes the
     automatic handles. With keys to keep, every field of every key is written, and after
     ``fc.update()`` the kept keys get their handles back exactly as they were (update()
     would move the automatic handles of the keys next to the new ones)."""
     kp = fc.keyframe_points
     n_old = len(kp)
-    old_co = np.empty(2 * n_old, np.float32)
-    kp.foreach_get("co", old_co)
-    of = old_co[0::2].astype(float)
-    before = of < lo - FRAME_EPS
-    after = of > hi + FRAME_EPS
-    nb, na, nn = int(before.sum()), int(after.sum()), ck.frames.size
-    new = _new_rows(ck, enums)
-    if nb + na == 0:
+    nn = ck.frames.size
+    # The keys of an F-curve are sorted by frame (Blender keeps them so; its evaluation
+    # and FCurve.range() rely on it): the first and the last say whether any lies outside.
+    if n_old == 0 or (kp[0].co[0] >= lo - FRAME_EPS and kp[-1].co[0] <= hi + FRAME_EPS):
+        new = _new_rows(ck, enums)
         kp.clear()
         kp.add(nn)
         kp.foreach_set("co", new["co"].astype(np.float32).ravel())
@@ -254,8 +251,17 @@ def _write_channel(fc, ck: ChannelKeys, lo: float, hi: float, enums: dict) -> in
                 kp.foreach_set(name, new[name])
             for name in ("handle_left", "handle_right"):
                 kp.foreach_set(name, new[name].astype(np.float32).ravel())
-        fc.update()
+        # the frames are strictly increasing (validated): fc.update() would only add a
+        # sort that moves nothing; the automatic handles are computed here
+        kp.handles_recalc()
         return n_old
+    old_co = np.empty(2 * n_old, np.float32)
+    kp.foreach_get("co", old_co)
+    of = old_co[0::2].astype(float)
+    before = of < lo - FRAME_EPS
+    after = of > hi + FRAME_EPS
+    nb, na = int(before.sum()), int(after.sum())
+    new = _new_rows(ck, enums)
     old = read_key_fields(fc)
     n = nb + nn + na
     data = {}
@@ -322,6 +328,7 @@ def write_channels(
     frame_range: tuple[float, float] | None = None,
     new_action: bool = False,
     action_name: str | None = None,
+    validated: bool = False,
 ) -> WriteResult:
     """Write ``keys`` into the F-curves of ``id_data``.
 
@@ -329,9 +336,11 @@ def write_channels(
         channel; default, per channel, its first to its last new key.
     new_action : bake into a copy of the current action (see ``copy_action``), leaving
         the original intact.
+    validated : the caller has just run ``validate`` on the same keys and range.
     Validates everything first (``ValueError``, nothing changed), then writes.
     """
-    validate(id_data, keys, frame_range)
+    if not validated:
+        validate(id_data, keys, frame_range)
     enums = _enums()
     chans = copy_action(id_data, action_name) if new_action else anim.channels(id_data, create=True)
     result = WriteResult(action=chans.action)
