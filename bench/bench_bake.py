@@ -19,7 +19,8 @@ set beside the floor: the same 60,006 keys written with ``keyframe_points.add`` 
 ``foreach_set("co")`` per channel alone, and the least a dense bake writes (that, plus
 LINEAR interpolation and Blender's automatic handles). The machine is shared and noisy:
 ``nla.bake``, the operator and the floors are timed in interleaved rounds in one process
-and each ratio is of the best times. Needs the bpy module.
+and each ratio is of the best times (wall; the CPU times are given beside). Needs the
+bpy module.
 """
 
 from __future__ import annotations
@@ -104,20 +105,36 @@ def _accuracy(road, world: np.ndarray) -> dict:
     return {"step_spread": float(np.abs(steps / steps.mean() - 1).max()), "off_curve_rel": float(off / table.length)}
 
 
+def _clocks() -> np.ndarray:
+    """(wall, CPU of this process) in seconds: on a shared machine the CPU time is the
+    steadier figure of the two (it leaves out the waits for a core)."""
+    return np.array([time.perf_counter(), time.process_time()])
+
+
+def _best(fn, repeat: int) -> np.ndarray:
+    """(best wall, best CPU) seconds of ``fn()`` over ``repeat`` calls."""
+    out = np.full(2, np.inf)
+    for _ in range(repeat):
+        start = _clocks()
+        fn()
+        out = np.minimum(out, _clocks() - start)
+    return out
+
+
 @contextmanager
 def _stage_timers(ops_bake, recipes):
-    """Record the wall time of every call of each ``STAGES`` function while the block
-    runs: yields {attribute: [seconds, ...]}."""
+    """Record the (wall, CPU) time of every call of each ``STAGES`` function while the
+    block runs: yields {attribute: [(2,) seconds, ...]}."""
     times = {name: [] for name, _ in STAGES}
     saved = []
 
     def timed(fn, name):
         def call(*args, **kwargs):
-            start = time.perf_counter()
+            start = _clocks()
             try:
                 return fn(*args, **kwargs)
             finally:
-                times[name].append(time.perf_counter() - start)
+                times[name].append(_clocks() - start)
         return call
 
     for name, _ in STAGES:
@@ -226,13 +243,16 @@ def run() -> list[Row]:
         best = {"nla": [], "ours": [], "co": [], "dense": []}
         with _stage_timers(ops_bake, recipes) as stages:
             for _ in range(ROUNDS):
-                best["nla"].append(best_time(nla_bake, repeat=1))
-                best["ours"].append(best_time(ours, repeat=PER_ROUND))
-                best["co"].append(best_time(co_alone, repeat=PER_ROUND))
-                best["dense"].append(best_time(dense, repeat=PER_ROUND))
-        t_nla, t_ours, t_co, t_dense = (min(best[k]) for k in ("nla", "ours", "co", "dense"))
-        t_stage = {name: min(times) for name, times in stages.items()}
-        t_stage["plan_bake"] -= t_stage["read_targets"]  # compute: plan_bake without read_targets
+                best["nla"].append(_best(nla_bake, 1))
+                best["ours"].append(_best(ours, PER_ROUND))
+                best["co"].append(_best(co_alone, PER_ROUND))
+                best["dense"].append(_best(dense, PER_ROUND))
+        # (wall, CPU) best over the rounds
+        c_nla, c_ours, c_co, c_dense = (np.min(best[k], axis=0) for k in ("nla", "ours", "co", "dense"))
+        t_nla, t_ours, t_co, t_dense = (float(c[0]) for c in (c_nla, c_ours, c_co, c_dense))
+        c_stage = {name: np.min(times, axis=0) for name, times in stages.items()}
+        c_stage["plan_bake"] = c_stage["plan_bake"] - c_stage["read_targets"]  # compute without read_targets
+        t_stage = {name: float(c[0]) for name, c in c_stage.items()}
         t_loc = best_time(lambda: ops_bake.run_bake(ctx, scene, [mover], road, opts_loc), repeat=3)
 
         ours()
@@ -268,21 +288,25 @@ def run() -> list[Row]:
     base = "Blender nla.bake of Follow Path"
     floor_name = "floor: add + foreach_set co alone (same keys)"
     rows = [
-        Row(SECTION, base, t_nla, extra={"frames": FRAMES, "rounds": ROUNDS, **nla_acc}),
+        Row(SECTION, base, t_nla, extra={"frames": FRAMES, "rounds": ROUNDS, "cpu_ms": c_nla[1] * 1e3, **nla_acc}),
         Row(SECTION, "keyframe_insert loop (same values)", t_loop, baseline=base, scale=len(frames) / SUBSET),
-        Row(SECTION, floor_name, t_co, extra={"keys": n_keys}),
-        Row(SECTION, "floor + LINEAR + Blender's handles (dense least)", t_dense, baseline=floor_name),
+        Row(SECTION, floor_name, t_co, extra={"keys": n_keys, "cpu_ms": c_co[1] * 1e3}),
+        Row(SECTION, "floor + LINEAR + Blender's handles (dense least)", t_dense, baseline=floor_name,
+            extra={"cpu_ms": c_dense[1] * 1e3}),
         Row(SECTION, "Spline Motion bake_along_curve", t_ours, baseline=base,
             extra={"keys": n_keys, "compute_ms": t_stage["plan_bake"] * 1e3,
                    "write_ms": t_stage["write_channels"] * 1e3,
                    "x_faster_than_nla_bake": t_nla / t_ours, "x_of_write_floor": t_ours / t_co,
                    "x_of_dense_floor": t_ours / t_dense, "x_faster_than_keyframe_insert": t_loop / t_ours,
+                   "cpu_ms": c_ours[1] * 1e3, "cpu_x_faster_than_nla_bake": c_nla[1] / c_ours[1],
+                   "cpu_x_of_write_floor": c_ours[1] / c_co[1],
                    **ours_acc}),
     ]
-    rows += [Row(SECTION, f"  stage: {label}", t_stage[name], baseline=floor_name) for name, label in STAGES]
+    rows += [Row(SECTION, f"  stage: {label}", t_stage[name], baseline=floor_name,
+                 extra={"cpu_ms": c_stage[name][1] * 1e3}) for name, label in STAGES]
     rows += [
         Row(SECTION, "  stages not listed (report, glue)", max(t_ours - sum(t_stage.values()), 0.0),
-            baseline=floor_name),
+            baseline=floor_name, extra={"cpu_ms": max(c_ours[1] - sum(c[1] for c in c_stage.values()), 0.0) * 1e3}),
         Row(SECTION, "Spline Motion bake_along_curve, location only", t_loc, baseline=base,
             extra={"x_faster_than_nla_bake": t_nla / t_loc}),
     ]
