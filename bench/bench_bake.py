@@ -160,7 +160,7 @@ def _floor_writers(bpy, scene, keys):
     chans = anim.channels(ob, create=True)
     fcs = [chans.new(k.data_path, k.index, "Floor") for k in keys]
     cos = [np.stack([k.frames, k.values], axis=-1).astype(np.float32).ravel() for k in keys]
-    linear = [np.full(k.frames.size, 1, np.int32) for k in keys]
+    linear = [np.full(k.frames.size, 1, np.uint8) for k in keys]  # uint8: the enum's own storage
 
     def co_alone():
         for fc, co in zip(fcs, cos):

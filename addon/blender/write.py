@@ -32,15 +32,17 @@ from .errors import SplineMotionError
 TRANSFORM_GROUP = "Object Transforms"
 
 # Per-key fields copied as they are for the keys that stay: (name, components, dtype).
+# The enums are stored as chars: a uint8 buffer matches that storage and foreach moves it
+# in one copy (an int32 buffer goes key by key, 10 to 15 times slower).
 _FIELDS = (
     ("co", 2, np.float32),
     ("handle_left", 2, np.float32),
     ("handle_right", 2, np.float32),
-    ("interpolation", 1, np.int32),
-    ("handle_left_type", 1, np.int32),
-    ("handle_right_type", 1, np.int32),
-    ("easing", 1, np.int32),
-    ("type", 1, np.int32),
+    ("interpolation", 1, np.uint8),
+    ("handle_left_type", 1, np.uint8),
+    ("handle_right_type", 1, np.uint8),
+    ("easing", 1, np.uint8),
+    ("type", 1, np.uint8),
     ("back", 1, np.float32),
     ("amplitude", 1, np.float32),
     ("period", 1, np.float32),
@@ -220,10 +222,10 @@ def _new_rows(ck: ChannelKeys, enums: dict) -> dict[str, np.ndarray]:
         left, right = hermite_handles(ck.frames, ck.values, ck.slopes, ck.slopes_left)
     return {
         "co": co, "handle_left": left, "handle_right": right,
-        "interpolation": np.full(nn, interp, np.int32),
-        "handle_left_type": np.full(nn, kind, np.int32),
-        "handle_right_type": np.full(nn, kind, np.int32),
-        "type": np.full(nn, enums["KEYFRAME"], np.int32),
+        "interpolation": np.full(nn, interp, np.uint8),
+        "handle_left_type": np.full(nn, kind, np.uint8),
+        "handle_right_type": np.full(nn, kind, np.uint8),
+        "type": np.full(nn, enums["KEYFRAME"], np.uint8),
     }
 
 
