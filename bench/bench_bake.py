@@ -305,8 +305,9 @@ def run() -> list[Row]:
     rows += [Row(SECTION, f"  stage: {label}", t_stage[name], baseline=floor_name,
                  extra={"cpu_ms": c_stage[name][1] * 1e3}) for name, label in STAGES]
     rows += [
-        Row(SECTION, "  stages not listed (report, glue)", max(t_ours - sum(t_stage.values()), 0.0),
-            baseline=floor_name, extra={"cpu_ms": max(c_ours[1] - sum(c[1] for c in c_stage.values()), 0.0) * 1e3}),
+        Row(SECTION, "  rest: total less the stage bests (glue, run-to-run spread)",
+            max(t_ours - sum(t_stage.values()), 0.0), baseline=floor_name,
+            extra={"cpu_ms": max(c_ours[1] - sum(c[1] for c in c_stage.values()), 0.0) * 1e3}),
         Row(SECTION, "Spline Motion bake_along_curve, location only", t_loc, baseline=base,
             extra={"x_faster_than_nla_bake": t_nla / t_loc}),
     ]
