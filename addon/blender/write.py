@@ -338,7 +338,7 @@ def write_channels(
         channel; default, per channel, its first to its last new key.
     new_action : bake into a copy of the current action (see ``copy_action``), leaving
         the original intact.
-    validated : the caller has just run ``validate`` on the same keys and range.
+    validated : the caller has just run ``validate`` on the same keys and range (not run again).
     Validates everything first (``ValueError``, nothing changed), then writes.
     """
     if not validated:
