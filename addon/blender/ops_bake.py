@@ -451,7 +451,7 @@ def apply_plan(plan: Plan, opts, scene=None) -> int:
     snaps = [snapshot(ob, keys, opts.new_action) for ob, keys, _rng in writes]
     try:
         for ob, keys, rng in writes:
-            res = write_channels(ob, keys, frame_range=rng, new_action=opts.new_action)
+            res = write_channels(ob, keys, frame_range=rng, new_action=opts.new_action, validated=True)
             total += res.keys_written
         why = _verify(scene, plan, opts) if scene is not None else None
     except BaseException:
