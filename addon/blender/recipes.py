@@ -266,8 +266,54 @@ def inputs_fingerprint(scene, ob, path_ob, opts) -> str:
     return _digest([span, scene_fps(scene) if uses_fps else None, *_path_parts(path_ob), *_target_parts(ob)])
 
 
+KEYS_V2 = "k2:"  # prefix of the current keys fingerprint (older recipes store the v1 digest)
+
+
+def _key_field(kp, attr: str, width: int, dtype) -> np.ndarray:
+    buf = np.empty(width * len(kp), dtype)
+    kp.foreach_get(attr, buf)
+    return buf.reshape(-1, width) if width > 1 else buf
+
+
+def _keys_in_range(kp, f0: float, f1: float) -> tuple[np.ndarray, slice | np.ndarray]:
+    """(co of every key, (N, 2) float32; which of them lie in [f0, f1] give or take KEY_EPS)."""
+    co = _key_field(kp, "co", 2, np.float32)
+    x = co[:, 0]
+    every = len(kp) == 0 or (x[0] >= f0 - KEY_EPS and x[-1] <= f1 + KEY_EPS)  # keys are sorted by frame
+    return co, (slice(None) if every else (x >= f0 - KEY_EPS) & (x <= f1 + KEY_EPS))
+
+
 def keys_fingerprint(ob, channels: list[tuple[str, int]], f0: float, f1: float) -> str:
-    """Fingerprint of the keys of ``ob`` in [f0, f1] on ``channels``."""
+    """Fingerprint of what the keys of ``ob`` in [f0, f1] on ``channels`` play: frame and
+    value, interpolation, easing, handle types, and the handle positions and easing
+    parameters only where an interpolation in range uses them (Bezier; Back, Elastic),
+    so a bake's LINEAR keys cost one float read per channel. Starts with ``KEYS_V2``."""
+    chans = anim.channels(ob) if ob.animation_data else None
+    enum = bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items
+    bezier = enum["BEZIER"].value
+    params = (enum["BACK"].value, enum["ELASTIC"].value)
+    parts = []
+    for data_path, index in channels:
+        fc = chans.find(data_path, index) if chans is not None else None
+        if fc is None:
+            parts.append(b"missing")
+            continue
+        kp = fc.keyframe_points
+        co, inside = _keys_in_range(kp, f0, f1)
+        interp = _key_field(kp, "interpolation", 1, np.uint8)[inside]
+        rows = [co[inside], interp] + [_key_field(kp, a, 1, np.uint8)[inside]
+                                       for a in ("easing", "handle_left_type", "handle_right_type")]
+        if np.any(interp == bezier):
+            rows += [_key_field(kp, a, 2, np.float32)[inside] for a in ("handle_left", "handle_right")]
+        if np.any(np.isin(interp, params)):
+            rows += [_key_field(kp, a, 1, np.float32)[inside] for a in ("back", "amplitude", "period")]
+        parts += [fc.mute, len(fc.modifiers)] + [r.tobytes() for r in rows]
+    return KEYS_V2 + _digest(parts)
+
+
+def _keys_fingerprint_v1(ob, channels: list[tuple[str, int]], f0: float, f1: float) -> str:
+    """The fingerprint recipes stored before ``KEYS_V2`` (co, both handles and
+    interpolation of every key in range), to compare files baked by earlier versions."""
     chans = anim.channels(ob) if ob.animation_data else None
     parts = []
     for data_path, index in channels:
@@ -276,19 +322,9 @@ def keys_fingerprint(ob, channels: list[tuple[str, int]], f0: float, f1: float) 
             parts.append(b"missing")
             continue
         kp = fc.keyframe_points
-        co = np.empty(2 * len(kp), np.float32)
-        kp.foreach_get("co", co)
-        x = co[0::2]
-        every = len(kp) == 0 or (x[0] >= f0 - KEY_EPS and x[-1] <= f1 + KEY_EPS)  # keys are sorted by frame
-        inside = slice(None) if every else (x >= f0 - KEY_EPS) & (x <= f1 + KEY_EPS)
-        rows = [co.reshape(-1, 2)[inside]]
-        for attr in ("handle_left", "handle_right"):
-            buf = np.empty(2 * len(kp), np.float32)
-            kp.foreach_get(attr, buf)
-            rows.append(buf.reshape(-1, 2)[inside])
-        buf = np.empty(len(kp), np.int32)
-        kp.foreach_get("interpolation", buf)  # (a changed handle type moves the handles too)
-        rows.append(buf[inside])
+        co, inside = _keys_in_range(kp, f0, f1)
+        rows = [co[inside]] + [_key_field(kp, a, 2, np.float32)[inside] for a in ("handle_left", "handle_right")]
+        rows.append(_key_field(kp, "interpolation", 1, np.int32)[inside])
         parts += [fc.mute, len(fc.modifiers)] + [r.tobytes() for r in rows]
     return _digest(parts)
 
@@ -348,7 +384,8 @@ def path_present(recipe, scene) -> bool:
 
 
 def _keys_edited(ob, recipe) -> bool:
-    return keys_fingerprint(ob, channels_of(recipe), recipe.frame_start, recipe.frame_end) != recipe.keys
+    fingerprint = keys_fingerprint if recipe.keys.startswith(KEYS_V2) else _keys_fingerprint_v1
+    return fingerprint(ob, channels_of(recipe), recipe.frame_start, recipe.frame_end) != recipe.keys
 
 
 def _inputs_changed(scene, ob, recipe) -> bool:

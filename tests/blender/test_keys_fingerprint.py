@@ -1,0 +1,78 @@
+"""The live-bake keys fingerprint (``recipes.keys_fingerprint``): every edit that changes
+what the keys play marks the bake EDITED, whatever the interpolation; recipes stored by
+earlier versions (the v1 digest) still read UP_TO_DATE until their keys are edited."""
+
+from __future__ import annotations
+
+import bpy
+import pytest
+
+from addon.blender import anim, recipes
+from tests.blender.test_live_bakes import _convoy, scene  # noqa: F401
+
+
+def _state(scene, ob):  # noqa: F811
+    return recipes.state(scene, ob, ob.spline_motion_bakes[0])
+
+
+def _key(ob, index=0, k=40):
+    return anim.channels(ob).find("location", index).keyframe_points[k]
+
+
+def _store_digest(ob):
+    """Store the keys' current digest in the recipe, as a bake or an update does."""
+    r = ob.spline_motion_bakes[0]
+    r.keys = recipes.keys_fingerprint(ob, recipes.channels_of(r), r.frame_start, r.frame_end)
+
+
+def test_a_fresh_bake_is_up_to_date_and_stores_the_current_format(scene):  # noqa: F811
+    _road, car, _van = _convoy(scene)
+    assert car.spline_motion_bakes[0].keys.startswith(recipes.KEYS_V2)
+    assert _state(scene, car) == recipes.UP_TO_DATE
+
+
+@pytest.mark.parametrize("edit", [
+    "value", "frame", "interpolation", "easing on SINE", "handle type",
+    "Bezier handle", "Back's overshoot", "mute",
+])
+def test_every_edit_that_changes_playback_marks_the_bake_edited(scene, edit):  # noqa: F811
+    _road, car, _van = _convoy(scene)
+    kp = _key(car)
+    if edit == "Bezier handle":  # make the key Bezier first: that alone is an edit ...
+        kp.interpolation = "BEZIER"
+        kp.handle_left_type = kp.handle_right_type = "FREE"
+        _store_digest(car)
+        assert _state(scene, car) == recipes.UP_TO_DATE
+        kp.handle_right.y += 0.25  # ... then only the handle moves
+    elif edit == "Back's overshoot":
+        kp.interpolation = "BACK"
+        _store_digest(car)
+        kp.back = 2.5
+    elif edit == "easing on SINE":
+        kp.interpolation = "SINE"
+        _store_digest(car)
+        kp.easing = "EASE_IN"
+    elif edit == "value":
+        kp.co.y += 1e-3
+    elif edit == "frame":
+        kp.co.x += 0.25
+    elif edit == "interpolation":
+        kp.interpolation = "CONSTANT"
+    elif edit == "handle type":
+        kp.handle_left_type = "VECTOR"
+    elif edit == "mute":
+        anim.channels(car).find("location", 0).mute = True
+    assert _state(scene, car) == recipes.EDITED, edit
+
+
+def test_a_recipe_stored_by_an_earlier_version_reads_up_to_date_then_edited(scene):  # noqa: F811
+    _road, car, _van = _convoy(scene)
+    r = car.spline_motion_bakes[0]
+    r.keys = recipes._keys_fingerprint_v1(car, recipes.channels_of(r), r.frame_start, r.frame_end)
+    assert not r.keys.startswith(recipes.KEYS_V2)
+    assert _state(scene, car) == recipes.UP_TO_DATE
+    _key(car, 1).co.y -= 0.5
+    assert _state(scene, car) == recipes.EDITED
+    assert bpy.ops.spline_motion.update_bakes(force=True) == {"FINISHED"}
+    assert car.spline_motion_bakes[0].keys.startswith(recipes.KEYS_V2)
+    assert _state(scene, car) == recipes.UP_TO_DATE
