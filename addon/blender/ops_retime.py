@@ -63,7 +63,9 @@ class _FCurvePath:
         self.parent = parent
         self.evals = channel_evaluators(owner.id_data, owner.path_from_id("location"), 3)
         self.domain = (float(frames[0]), float(frames[-1]))
-        self.breakpoints = np.asarray(frames, dtype=float)
+        # the keys, and where eased segments change formula (bounces, the middle of ease in-out)
+        self.breakpoints = np.unique(np.concatenate([np.asarray(frames, dtype=float),
+                                                     *(e.breakpoints for e in self.evals)]))
 
     def __call__(self, t) -> np.ndarray:
         t = np.asarray(t, dtype=float)

@@ -6,7 +6,8 @@
   rotation mode; ``location_keys`` likewise. Components without keys (keys on one
   channel only) take their current value (``StaticChannel``).
 - ``FCurveEvaluator(fcurve)``: the F-curve exactly as ``fcurve.evaluate`` computes it
-  (Bezier keys with the handles Blender computed, linear, constant; extrapolation),
+  (Bezier keys with the handles Blender computed, linear, constant, the easing
+  interpolations of ``easing.py``; extrapolation),
   vectorized over frames. Its Bezier segments are 2-D Bezier curves (frame, value):
   the value at a frame solves x(u) = frame, as Blender does (``findzero`` /
   ``solve_cubic`` in fcurve.cc, after ``BKE_fcurve_correct_bezpart``), in Blender's
@@ -23,6 +24,7 @@ import numpy as np
 from ..core.euler import from_euler
 from ..core.quaternion import from_axis_angle
 from .anim import channels
+from .easing import EASING_TYPES, ease, ease_slope, kinks
 from .errors import SplineMotionError
 
 _IPO = {item.identifier: item.value for item in bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items}
@@ -129,8 +131,10 @@ class FCurveEvaluator:
     Reads the keys (``co``, the handles Blender computed, interpolation) once with
     ``foreach_get``. ``self(frames)`` gives values (float64 of Blender's float32
     results) of shape frames.shape; ``derivative(frames)`` gives d value / d frame.
-    Keys with easing interpolations (SINE, BACK, ELASTIC, ...) are evaluated through
-    ``fcurve.evaluate`` for the frames in their segments. F-curves with active
+    Keys with easing interpolations (SINE ... ELASTIC, with their easing direction,
+    Back overshoot and Elastic amplitude / period) are evaluated by ``easing.ease`` in
+    Blender's float32 arithmetic (their slopes analytically, ``easing.ease_slope``).
+    F-curves with active
     modifiers are refused (their effect is not reproduced).
     """
 
@@ -147,8 +151,8 @@ class FCurveEvaluator:
                 "Spline Motion reads keys only: apply, mute or remove the modifiers first"
             )
 
-        def get(attr, width):
-            buf = np.empty(n * width, dtype=np.float32 if width > 1 else np.int32)
+        def get(attr, width, dtype=None):
+            buf = np.empty(n * width, dtype=dtype or (np.float32 if width > 1 else np.int32))
             kp.foreach_get(attr, buf)
             return buf.reshape(n, width) if width > 1 else buf
 
@@ -156,6 +160,10 @@ class FCurveEvaluator:
         self.left = get("handle_left", 2)
         self.right = get("handle_right", 2)
         self.ipo = get("interpolation", 1)
+        self._eased = np.isin(self.ipo[:-1], list(EASING_TYPES.values()))
+        if self._eased.any():  # per key: easing direction, Back overshoot, Elastic amplitude and period
+            self.easing = get("easing", 1)
+            self.back, self.amplitude, self.period = (get(a, 1, np.float32) for a in ("back", "amplitude", "period"))
         if n > 1 and (np.diff(self.co[:, 0]) < 0).any():
             raise SplineMotionError(
                 f"the keys of the F-curve {_describe_fcurve(fcurve)} are not in time order; "
@@ -179,6 +187,20 @@ class FCurveEvaluator:
     def frames(self) -> np.ndarray:
         """Key frames (n,)."""
         return self.co[:, 0].astype(float)
+
+    @property
+    def breakpoints(self) -> np.ndarray:
+        """Frames (k,) increasing where the value may lose smoothness: the keys, and inside
+        eased segments where the easing changes formula (``easing.kinks``)."""
+        frames = self.co[:, 0].astype(float)
+        if self.n < 2 or not self._eased.any():
+            return np.unique(frames)
+        seg = np.flatnonzero(self._eased)
+        x0 = self.co[seg, 0]
+        inner = kinks(self.ipo[seg], self.easing[seg], self.co[seg + 1, 1] - self.co[seg, 1], self.co[seg + 1, 0] - x0,
+                      self.amplitude[seg], self.period[seg])
+        inner = (x0.astype(float)[:, None] + inner).ravel()
+        return np.unique(np.concatenate([frames, inner[np.isfinite(inner)]]))
 
     @property
     def values(self) -> np.ndarray:
@@ -277,19 +299,34 @@ class FCurveEvaluator:
                 res[bez] = np.where(ok, _bezier_slope(qx, qy, u.astype(np.float64)), 0.0)
             else:
                 res[bez] = np.where(ok, _berekeny(qy, u), 0.0)
-        easing = todo & ~const & ~lin & (ipo != BEZIER)
-        if easing.any():
-            res[easing] = self._blender(ti[easing], derivative)
+        eased = todo & ~const & ~lin & (ipo != BEZIER)
+        if eased.any():
+            res[eased] = self._easing(seg[eased], ti[eased], derivative)
         out[inside] = res
         return out
 
-    def _blender(self, frames: np.ndarray, derivative: bool) -> np.ndarray:
-        """Easing segments: ask Blender (a loop over those frames only)."""
-        ev = self.fcurve.evaluate
-        if not derivative:
-            return np.array([ev(float(f)) for f in frames])
-        h = 1e-3
-        return np.array([(ev(float(f) + h) - ev(float(f) - h)) / (2 * h) for f in frames])
+    def _easing(self, seg: np.ndarray, t: np.ndarray, derivative: bool) -> np.ndarray:
+        """Eased segments (SINE ... ELASTIC), vectorized as Blender computes them (``easing``)."""
+        known = self._eased[seg]
+        res = np.zeros(t.shape, np.float64)
+        if not known.all():  # an interpolation this code does not know: Blender's own value (and slope)
+            ev = self.fcurve.evaluate
+            h = 1e-3
+            res[~known] = [(ev(float(f) + h) - ev(float(f) - h)) / (2 * h) if derivative else ev(float(f))
+                           for f in t[~known]]
+        if not known.any():
+            return res
+        seg, t = seg[known], t[known]
+        x0, y0 = self.co[seg, 0], self.co[seg, 1]
+        duration = self.co[seg + 1, 0] - x0
+        change = self.co[seg + 1, 1] - y0
+        params = (self.back[seg], self.amplitude[seg], self.period[seg])
+        kind, easing = self.ipo[seg], self.easing[seg]
+        if derivative:
+            res[known] = ease_slope(kind, easing, t.astype(np.float64) - x0, change, duration, *params)
+        else:
+            res[known] = ease(kind, easing, (t - x0).astype(np.float32), y0, change, duration, *params)
+        return res
 
     # ------------------------------------------------------------------ public
     def __call__(self, frames) -> np.ndarray:
@@ -352,6 +389,7 @@ class StaticChannel:
     def __init__(self, value: float):
         self.value = float(value)
         self.co = np.zeros((0, 2), np.float32)
+        self.breakpoints = np.zeros(0)
 
     def __call__(self, frames) -> np.ndarray:
         return np.full(np.shape(frames), self.value)
