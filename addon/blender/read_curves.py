@@ -19,7 +19,7 @@ All bulk data moves with ``foreach_get``; the world matrix is applied with numpy
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import bpy
 import numpy as np
@@ -38,13 +38,13 @@ KNOTS_MODES = ("NORMAL", "ENDPOINT", "BEZIER", "ENDPOINT_BEZIER", "CUSTOM")  # `
 VECTOR_HANDLE = 2  # Curves ``handle_type_left/right`` value of VECTOR
 
 
-@dataclass
 class Path:
     """One spline of a curve object, read exactly, in world space.
 
     curve : 3-D ``PiecewiseBezier`` in world space over Blender's spline parameter.
     tilt, radius : scalar ``PiecewiseBezier`` over the same parameter (radians and
-        Blender units), or None when the spline has no such data.
+        Blender units), or None when the spline has no such data; built on first use
+        (the constructor also takes a zero-argument function that builds one).
     cyclic : the spline is closed.
     source : a short description for messages, e.g. "Bezier spline 0 of 'Road'".
     kind : "BEZIER", "NURBS", "POLY" or "CATMULL_ROM" ("JOINED" for joined splines).
@@ -52,13 +52,51 @@ class Path:
         running Blender version, in order (its evaluated polyline).
     """
 
-    curve: PiecewiseBezier
-    tilt: PiecewiseBezier | None
-    radius: PiecewiseBezier | None
-    cyclic: bool
-    source: str
-    kind: str = ""
-    samples: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    def __init__(self, curve: PiecewiseBezier, tilt, radius, cyclic: bool, source: str, kind: str = "",
+                 samples: np.ndarray | None = None):
+        self.curve = curve
+        self._scalars = {"tilt": tilt, "radius": radius}
+        self.cyclic = cyclic
+        self.source = source
+        self.kind = kind
+        self.samples = np.zeros(0) if samples is None else samples
+
+    def _scalar(self, name: str) -> PiecewiseBezier | None:
+        value = self._scalars[name]
+        if callable(value) and not isinstance(value, PiecewiseBezier):
+            value = self._scalars[name] = value()
+        return value
+
+    @property
+    def tilt(self) -> PiecewiseBezier | None:
+        return self._scalar("tilt")
+
+    @tilt.setter
+    def tilt(self, value) -> None:
+        self._scalars["tilt"] = value
+
+    @property
+    def radius(self) -> PiecewiseBezier | None:
+        return self._scalar("radius")
+
+    @radius.setter
+    def radius(self, value) -> None:
+        self._scalars["radius"] = value
+
+    def __repr__(self) -> str:
+        return f"Path({self.source}, {self.kind}, {self.curve!r})"
+
+
+class _Once:
+    """A zero-argument function that calls ``build`` on first use and keeps its result."""
+
+    def __init__(self, build):
+        self._build, self._done, self._value = build, False, None
+
+    def __call__(self):
+        if not self._done:
+            self._value, self._done = self._build(), True
+        return self._value
 
 
 @dataclass
@@ -312,6 +350,9 @@ def _check(spl: _Spline) -> None:
     for what, arr in arrays:
         if arr is None:
             continue
+        big = np.abs(arr).max()  # one pass when all is well (NaN fails both tests)
+        if big <= MAX_COORDINATE or (what == "weight of point" and np.isfinite(big)):
+            continue
         bad = ~np.isfinite(arr.reshape(n, -1)).all(axis=1)
         if bad.any():
             i = int(np.argmax(bad))
@@ -373,7 +414,8 @@ def _nurbs_parts(values: np.ndarray, spl: _Spline) -> tuple[np.ndarray, np.ndarr
 
 
 def _build(spl: _Spline, tilt_interp: int = 0, radius_interp: int = 0):
-    """(curve, tilt, radius) in object space for one checked spline."""
+    """(curve, tilt, radius) in object space for one checked spline; tilt and radius are
+    zero-argument functions that build theirs (or None) on first call."""
     _check(spl)
     try:
         if spl.kind == "BEZIER":
@@ -384,12 +426,19 @@ def _build(spl: _Spline, tilt_interp: int = 0, radius_interp: int = 0):
             curve = CatmullRom(spl.points, alpha=0.0, cyclic=spl.cyclic, ends="duplicate")
         else:
             return _build_nurbs(spl)
-        tilt = _scalar(spl.tilt, spl, tilt_interp)
-        radius = _scalar(spl.radius, spl, radius_interp)
     except ValueError as exc:
         raise SplineMotionError(f"{spl.source}: {exc}") from None
     _check_length(curve.control_points, spl)
-    return curve, tilt, radius
+
+    def scalar(values, interpolation):
+        def build():
+            try:
+                return _scalar(values, spl, interpolation)
+            except ValueError as exc:
+                raise SplineMotionError(f"{spl.source}: {exc}") from None
+        return _Once(build)
+
+    return curve, scalar(spl.tilt, tilt_interp), scalar(spl.radius, radius_interp)
 
 
 def _check_length(ctrl: np.ndarray, spl: _Spline) -> None:
@@ -401,23 +450,35 @@ def _check_length(ctrl: np.ndarray, spl: _Spline) -> None:
 
 
 def _build_nurbs(spl: _Spline):
-    """NURBS curve, tilt and radius from one Bezier extraction of the stacked channels."""
-    chans = [spl.points]
-    scal = [v is not None and np.isfinite(v).all() for v in (spl.tilt, spl.radius)]
-    chans += [v[:, None] for v, ok in zip((spl.tilt, spl.radius), scal) if ok]
+    """NURBS curve, and functions that build its tilt and radius (one Bezier extraction
+    of both, on first call of either)."""
     try:
-        breaks, ctrl, w = _nurbs_parts(np.concatenate(chans, axis=1), spl)
-        _check_length(ctrl[..., :3], spl)
-        curve = PiecewiseBezier(breaks, ctrl[..., :3], w, cyclic=spl.cyclic)
-        extra = iter(range(3, ctrl.shape[-1]))
-        out = [curve]
-        for ok in scal:
-            j = next(extra) if ok else None
-            out.append(None if j is None else PiecewiseBezier(breaks, ctrl[..., j : j + 1], w, cyclic=spl.cyclic,
-                                                              scalar=True))
+        # a NURBS is one point over its range only if all its control points are (its basis
+        # functions are independent and each is nonzero there): check the n points, not the 4m
+        _check_length(spl.points, spl)
+        breaks, ctrl, w = _nurbs_parts(spl.points, spl)
+        curve = PiecewiseBezier(breaks, ctrl, w, cyclic=spl.cyclic)
     except ValueError as exc:
         raise SplineMotionError(f"{spl.source}: {exc}") from None
-    return tuple(out)
+    scal = [v if v is not None and np.isfinite(v).all() else None for v in (spl.tilt, spl.radius)]
+
+    def build():
+        chans = [v[:, None] for v in scal if v is not None]
+        if not chans:
+            return None, None
+        try:
+            breaks, ctrl, w = _nurbs_parts(np.concatenate(chans, axis=1), spl)
+            out, j = [], 0
+            for v in scal:
+                out.append(None if v is None else PiecewiseBezier(breaks, ctrl[..., j : j + 1], w, cyclic=spl.cyclic,
+                                                                  scalar=True))
+                j += v is not None
+            return tuple(out)
+        except ValueError as exc:
+            raise SplineMotionError(f"{spl.source}: {exc}") from None
+
+    both = _Once(build)
+    return curve, (lambda: both()[0]), (lambda: both()[1])
 
 
 # ------------------------------------------------------------------- read_path
@@ -533,7 +594,7 @@ def _join(parts, name: str, what: str) -> Path:
         ) from None
     scal = {}
     for key, k in (("tilt", 2), ("radius", 3)):
-        chans = [p[k] for p in parts]
+        chans = [p[k]() if callable(p[k]) else p[k] for p in parts]
         scal[key] = None if any(c is None for c in chans) else _join_scalar(chans, curves)
     samples, shift = [], 0.0
     for (_, c, *_rest, s) in parts:

@@ -477,3 +477,34 @@ def test_bad_input_clear_messages_scene_unchanged(scene):
     expect("must be a Curve or Curves object", target=mesh)
     expect("must be a Curve or Curves object", target=None)
     print("\n" + "\n".join(cases))
+
+
+# ------------------------------------------------------------- read once
+def test_tilt_and_radius_are_those_at_read_time(scene):
+    """Tilt and radius are built on first use, from the data as it was read: editing the
+    spline afterwards changes nothing (Bezier: the point values at the points; NURBS,
+    rational: constant values stay constant, partition of unity)."""
+    ob = new_curve_object()
+    n = 6
+    pts = RNG.normal(size=(n, 3)) * 3
+    bz = add_bezier(ob.data, pts, pts - 0.3, pts + 0.4, False, 8)
+    tilt, radius = RNG.uniform(-2, 2, n), RNG.uniform(0.5, 3, n)
+    bz.bezier_points.foreach_set("tilt", tilt.astype(np.float32))
+    bz.bezier_points.foreach_set("radius", radius.astype(np.float32))
+    co = np.c_[RNG.normal(size=(7, 3)), RNG.uniform(0.3, 3, 7)]
+    nu = add_nurbs(ob.data, co, 4, True, False, False, 6)
+    nu.points.foreach_set("tilt", np.full(7, 0.7, np.float32))
+    nu.points.foreach_set("radius", np.full(7, 1.9, np.float32))
+    paths = [read_path(ob, 0), read_path(ob, 1)]
+    for sp in (bz.bezier_points, nu.points):  # edit after reading
+        sp.foreach_set("tilt", np.full(len(sp), 5.0, np.float32))
+        sp.foreach_set("radius", np.full(len(sp), 9.0, np.float32))
+    bezier, nurbs = paths
+    at_points = np.arange(n, dtype=float)
+    assert np.abs(bezier.tilt(at_points) - tilt.astype(np.float32)).max() < 1e-6
+    assert np.abs(bezier.radius(at_points) - radius.astype(np.float32)).max() < 1e-6
+    assert nurbs.curve.is_rational and nurbs.tilt.is_rational
+    t = np.linspace(*nurbs.curve.domain, 50)
+    assert np.abs(nurbs.tilt(t) - np.float32(0.7)).max() < 1e-9
+    assert np.abs(nurbs.radius(t) - np.float32(1.9)).max() < 1e-9
+    assert nurbs.tilt is nurbs.tilt  # built once
