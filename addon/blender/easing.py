@@ -325,14 +325,15 @@ def _slope_one(kind, e, t, c, d, back, amplitude, period):
         return _power_slope({QUAD: 2, CUBIC: 3, QUART: 4, QUINT: 5}[kind], e, u, c) / d
     if kind == EXPO:
         k = 10.0 * _LN2 * float(_POW_SCALE)
+        # (the value at t = 0 is begin, which the formula gives too: pow_min makes it continuous)
         if e == EASE_IN:
-            return np.where(t == 0, 0.0, c * k * np.exp2(10.0 * (u - 1.0))) / d
+            return c * k * np.exp2(10.0 * (u - 1.0)) / d
         if e == EASE_OUT:
-            return np.where(t == 0, 0.0, c * k * np.exp2(-10.0 * u)) / d
+            return c * k * np.exp2(-10.0 * u) / d
         dh = d / 2
         first = c / 2 * k * np.exp2(10.0 * (t / dh - 1.0)) / dh
         second = c / 2 * k * np.exp2(-10.0 * (t - dh) / dh) / dh
-        return np.where(t == 0, 0.0, np.where(t <= dh, first, second))
+        return np.where(t <= dh, first, second)
     if kind == CIRC:
         with np.errstate(divide="ignore", invalid="ignore"):
             if e == EASE_IN:
