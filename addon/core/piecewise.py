@@ -10,7 +10,8 @@ parameter u = (t - t_i) / (t_{i+1} - t_i), with Euclidean control points
 
 from __future__ import annotations
 
-from math import comb
+from bisect import bisect_right
+from math import comb, isfinite
 
 import numpy as np
 
@@ -19,6 +20,13 @@ from .bernstein import bernstein_to_monomial, de_casteljau_split, elevate
 from .validation import as_increasing, as_parameters, check_finite
 
 EXTRAPOLATE = ("raise", "clamp", "extend")
+
+# Parameters per block of the evaluation loop: a block's temporaries (a few arrays of
+# _BLOCK floats) stay in the L2 cache; the Python loop runs once per block, not per point.
+_BLOCK = 8192
+# Below this many parameters one whole-array pass costs less than the block machinery.
+_SMALL = 64
+_NUMBERS = (float, int, np.float64)  # exact types the scalar fast path takes (not bool)
 
 
 def _check_extrapolate(mode: str) -> str:
@@ -58,6 +66,26 @@ def _pchip_local_handles(s: np.ndarray, t: np.ndarray, cyclic: bool) -> np.ndarr
     g0 = d[:-1] / delta
     g1 = d[1:] / delta
     return np.stack([np.zeros(m), g0 / 3.0, 1.0 - g1 / 3.0, np.ones(m)], axis=1)
+
+
+def _non_decreasing(t: np.ndarray) -> bool:
+    """Whether the 1-D t never decreases (a strided sample first: random input fails it
+    at once)."""
+    if t.size < 2:
+        return True
+    step = t[:: max(1, t.size // 64)]
+    return bool((step[1:] >= step[:-1]).all() and (t[1:] >= t[:-1]).all())
+
+
+def _horner(table: np.ndarray, seg: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """One coordinate by Horner's rule: table (q+1, m) monomial coefficients, highest
+    power first; seg and u (n,). Each step multiplies by u and adds (the same two
+    roundings, in the same order, for every path that evaluates the curve)."""
+    acc = table[0][seg]
+    for row in table[1:]:
+        acc *= u
+        acc += row[seg]
+    return acc
 
 
 class PiecewiseBezier:
@@ -137,6 +165,10 @@ class PiecewiseBezier:
         # Monomial coefficients, highest power first, each (m, D): Horner-ready.
         mono = np.einsum("ki,mid->kmd", bernstein_to_monomial(p1 - 1), homog)
         self._coef = {0: [np.ascontiguousarray(c) for c in mono[::-1]]}
+        self._tables: dict[int, np.ndarray] = {}
+        self._inner = breaks[1:-1]
+        self._finder: tuple | None = None
+        self._scalar_data: tuple | None = None
 
     # ----------------------------------------------------------------- access
     @property
@@ -220,31 +252,103 @@ class PiecewiseBezier:
         return seg, u
 
     def _locate(self, t, extrapolate: str | None) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-        """Segment, local u and (clamp only) the mask of t beyond the domain, else None."""
+        """Segment, local u and (clamp only) the mask of t beyond the domain, else None;
+        each of t's shape."""
+        shape, tl, tr, outside = self._prepare(t, extrapolate)
+        seg = self._segments(tl)
+        u = (tr - self._breaks[seg]) * self._inv_h[seg]
+        return seg.reshape(shape), u.reshape(shape), None if outside is None else outside.reshape(shape)
+
+    def _prepare(self, t, extrapolate: str | None):
+        """t's shape and, flat: the parameter for the lookup (inside the domain), the one
+        for u (differs only with "extend" outside the domain) and the clamp mask (or None).
+
+        Checks and raises as ``_locate`` documents (finite t; "raise" outside the domain)."""
         mode = self._extrapolate if extrapolate is None else _check_extrapolate(extrapolate)
         t = as_parameters(t)
+        shape = t.shape
+        t = t.ravel()
         a, b = self._breaks[0], self._breaks[-1]
         outside = None
         raw = None
         if self.cyclic:
             t = a + np.mod(t - a, b - a)
-        else:
-            slack = 1e-12 * max(b - a, abs(a), abs(b))
-            if mode == "raise":
-                if t.size and (t.min() < a - slack or t.max() > b + slack):
-                    raise ValueError(
-                        f"t must lie in the domain [{a}, {b}] of this open curve; got values in "
-                        f"[{t.min()}, {t.max()}] (extrapolate='clamp' or 'extend' allows that)"
-                    )
-            elif mode == "clamp":
-                outside = (t < a - slack) | (t > b + slack)
+        elif t.size:
+            lo, hi = t.min(), t.max()
+            if lo < a or hi > b:
+                slack = 1e-12 * max(b - a, abs(a), abs(b))
+                if mode == "raise":
+                    if lo < a - slack or hi > b + slack:
+                        raise ValueError(
+                            f"t must lie in the domain [{a}, {b}] of this open curve; got values in "
+                            f"[{lo}, {hi}] (extrapolate='clamp' or 'extend' allows that)"
+                        )
+                elif mode == "clamp":
+                    outside = (t < a - slack) | (t > b + slack)
+                else:
+                    raw = np.where((t < a - slack) | (t > b + slack), t, np.clip(t, a, b))
+                t = np.clip(t, a, b)
+        return shape, t, (t if raw is None else raw), outside
+
+    def _segments(self, t: np.ndarray) -> np.ndarray:
+        """Segment index of each t (flat, inside the domain): the number of interior
+        breakpoints <= t, as ``searchsorted`` gives it, found by the fastest exact way."""
+        n = t.size
+        if n >= max(_SMALL, self.n_segments) and _non_decreasing(t):
+            # sorted input (how animation samples): where each breakpoint falls among the t
+            pos = np.searchsorted(t, self._inner, side="left")
+            counts = np.diff(pos, prepend=0, append=n)
+            return np.repeat(np.arange(self.n_segments), counts)
+        if n <= _BLOCK:
+            return self._find(t)
+        return np.concatenate([self._find(t[i : i + _BLOCK]) for i in range(0, n, _BLOCK)])
+
+    def _find(self, t: np.ndarray) -> np.ndarray:
+        """``_segments`` for any order of t: a bucket table over the domain, then at most
+        a few exact comparisons with the breakpoints; ``searchsorted`` when clustered
+        breakpoints would need more."""
+        finder = self._segment_finder()
+        if finder is None:
+            return np.searchsorted(self._inner, t, side="right")
+        steps, last, scale, first, nxt = finder
+        x = t - self._breaks[0]
+        x *= scale
+        bucket = x.astype(np.intp)
+        np.minimum(bucket, last, out=bucket)
+        seg = first[bucket]
+        for _ in range(steps):
+            seg += t >= nxt[seg]
+        return seg
+
+    def _segment_finder(self) -> tuple | None:
+        """(steps, last bucket, scale, first segment per bucket, next breakpoint per segment),
+        built once; None when the breakpoints cluster so much that a bisection is cheaper.
+
+        Bucket k holds the t with int((t - t_0) * scale) == k (the last bucket also those
+        beyond). That map is non-decreasing in t, so each t lies in a segment from the
+        first one whose breakpoint is in or after its bucket, at most ``steps`` further
+        (the most interior breakpoints any bucket holds): the result equals
+        ``searchsorted`` exactly, whatever the rounding of the bucket map."""
+        if self._finder is None:
+            m = self.n_segments
+            a, b = self._breaks[0], self._breaks[-1]
+            best = None
+            for per in (1, 2, 4, 8):
+                k = per * m
+                scale = k / (b - a)
+                buckets = np.minimum(((self._inner - a) * scale).astype(np.intp), k - 1)
+                steps = int(np.bincount(buckets, minlength=k).max()) if m > 1 else 0
+                if best is None or steps < best[0]:
+                    best = (steps, k, scale, buckets)
+                if steps <= 1:
+                    break
+            steps, k, scale, buckets = best
+            if steps > 3:
+                self._finder = (None,)
             else:
-                raw = np.where((t < a - slack) | (t > b + slack), t, np.clip(t, a, b))
-            t = np.clip(t, a, b)
-        seg = np.searchsorted(self._breaks, t, side="right") - 1
-        seg = np.clip(seg, 0, self.n_segments - 1)
-        u = ((t if raw is None else raw) - self._breaks[seg]) * self._inv_h[seg]
-        return seg, u, outside
+                first = np.searchsorted(buckets, np.arange(k), side="left")
+                self._finder = (steps, k - 1, scale, first, np.append(self._inner, np.inf))
+        return None if self._finder[0] is None else self._finder
 
     # ------------------------------------------------------------- evaluation
     def _coefficients(self, order: int) -> list[np.ndarray]:
@@ -255,16 +359,28 @@ class PiecewiseBezier:
             self._coef[order] = [c * (q - k) for k, c in enumerate(prev[:-1])] if q > 0 else [prev[0] * 0.0]
         return self._coef[order]
 
+    def _table(self, order: int) -> np.ndarray:
+        """``_coefficients(order)`` as one array (q+1, D, m): for each power and coordinate a
+        contiguous row over the segments, so one Horner step is a gather and two
+        contiguous ufunc passes."""
+        if order not in self._tables:
+            self._tables[order] = np.ascontiguousarray(np.stack(self._coefficients(order)).transpose(0, 2, 1))
+        return self._tables[order]
+
     def _homogeneous(self, seg: np.ndarray, u: np.ndarray, order: int) -> np.ndarray:
         """order-th t-derivative of the homogeneous numerator, shape u.shape + (D,)."""
-        coef = self._coefficients(order)
-        uu = u[..., None]
-        out = coef[0][seg]
-        for c in coef[1:]:
-            out = out * uu + c[seg]
-        if order:
-            out = out * (self._inv_h[seg] ** order)[..., None]
-        return out
+        seg, flat = seg.ravel(), u.ravel()
+        table = self._table(order)
+        out = np.empty((flat.size, table.shape[1]))
+        for i in range(0, flat.size, _BLOCK):
+            s, uu, o = seg[i : i + _BLOCK], flat[i : i + _BLOCK], out[i : i + _BLOCK]
+            scale = self._inv_h[s] ** order if order else None
+            for j in range(table.shape[1]):
+                acc = _horner(table[:, j], s, uu)
+                if scale is not None:
+                    acc *= scale
+                o[:, j] = acc
+        return out.reshape(u.shape + (table.shape[1],))
 
     def __call__(self, t, extrapolate: str | None = None) -> np.ndarray:
         """Points on the curve, shape t.shape + (d,); t.shape for a scalar channel.
@@ -277,11 +393,64 @@ class PiecewiseBezier:
 
     def evaluate(self, t, extrapolate: str | None = None) -> np.ndarray:
         """Points on the curve, shape t.shape + (d,) always (a scalar channel keeps d = 1)."""
-        seg, u, _ = self._locate(t, extrapolate)
-        h = self._homogeneous(seg, u, 0)
-        if self._weights is None:
-            return h
-        return h[..., :-1] / h[..., -1:]
+        if type(t) in _NUMBERS:
+            point = self._evaluate_number(float(t), extrapolate)
+            if point is not None:
+                return point
+        shape, tl, tr, _ = self._prepare(t, extrapolate)
+        n = tl.size
+        seg = self._segments(tl) if (n <= _SMALL or _non_decreasing(tl)) else None
+        table = self._table(0)
+        dim = self.dim
+        out = np.empty((n, dim))
+        for i in range(0, n, _BLOCK):
+            tc = tr[i : i + _BLOCK]
+            s = self._find(tl[i : i + _BLOCK]) if seg is None else seg[i : i + _BLOCK]
+            u = tc - self._breaks[s]
+            u *= self._inv_h[s]
+            o = out[i : i + _BLOCK]
+            if self._weights is None:
+                for j in range(dim):
+                    o[:, j] = _horner(table[:, j], s, u)
+            else:
+                w = _horner(table[:, dim], s, u)
+                for j in range(dim):
+                    np.divide(_horner(table[:, j], s, u), w, out=o[:, j])
+        return out.reshape(shape + (dim,))
+
+    def _evaluate_number(self, t: float, extrapolate: str | None) -> np.ndarray | None:
+        """``evaluate`` of one Python number in plain float arithmetic (the same IEEE
+        operations as the array path, so the same bits); None leaves the cases that
+        raise to the array path, which words the error."""
+        mode = self._extrapolate if extrapolate is None else _check_extrapolate(extrapolate)
+        if not isfinite(t):
+            return None
+        if self._scalar_data is None:
+            rows = np.stack(self._coefficients(0), axis=1)  # (m, p+1, D)
+            self._scalar_data = (self._breaks.tolist(), self._inv_h.tolist(), rows)
+        breaks, inv_h, rows = self._scalar_data
+        a, b = breaks[0], breaks[-1]
+        raw = t
+        if self.cyclic:
+            t = raw = a + (t - a) % (b - a)
+        elif t < a or t > b:
+            slack = 1e-12 * max(b - a, abs(a), abs(b))
+            beyond = t < a - slack or t > b + slack
+            if beyond and mode == "raise":
+                return None
+            t = min(max(t, a), b)
+            if not (beyond and mode == "extend"):
+                raw = t
+        seg = min(max(bisect_right(breaks, t) - 1, 0), len(inv_h) - 1)
+        u = (raw - breaks[seg]) * inv_h[seg]
+        coef = rows[seg].tolist()
+        acc = coef[0]
+        for c in coef[1:]:
+            acc = [x * u + y for x, y in zip(acc, c)]
+        if self._weights is not None:
+            w = acc[-1]
+            acc = [x / w for x in acc[:-1]]
+        return np.array(acc)
 
     def _shaped(self, values: np.ndarray) -> np.ndarray:
         """The public shape: the trailing (1,) dropped for a scalar channel."""
@@ -328,16 +497,25 @@ class PiecewiseBezier:
         if self._weights is not None:
             return self.evaluate(t), self.evaluate_derivative(t)
         seg, u, outside = self._locate(t, None)
-        coef = self._coefficients(0)
-        uu = u[..., None]
-        p = np.take(coef[0], seg, axis=0)
-        d = np.zeros_like(p)
-        for c in coef[1:]:
-            d *= uu
-            d += p
-            p *= uu
-            p += np.take(c, seg, axis=0)
-        d *= np.take(self._inv_h, seg)[..., None]
+        table = self._table(0)
+        flat_seg, flat_u = seg.ravel(), u.ravel()
+        p = np.empty((flat_u.size, table.shape[1]))
+        d = np.empty_like(p)
+        for i in range(0, flat_u.size, _BLOCK):
+            s, uu = flat_seg[i : i + _BLOCK], flat_u[i : i + _BLOCK]
+            inv_h = self._inv_h[s]
+            for j in range(table.shape[1]):
+                pj = table[0, j][s]
+                dj = np.zeros_like(pj)
+                for row in table[1:, j]:
+                    dj *= uu
+                    dj += pj
+                    pj *= uu
+                    pj += row[s]
+                dj *= inv_h
+                p[i : i + _BLOCK, j] = pj
+                d[i : i + _BLOCK, j] = dj
+        p, d = p.reshape(u.shape + (-1,)), d.reshape(u.shape + (-1,))
         if outside is not None and outside.any():
             d[outside] = 0.0
         return p, d
