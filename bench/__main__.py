@@ -24,18 +24,25 @@ def _modules(filters: list[str]) -> list[str]:
     return names
 
 
+def _over(row: Row, other: str | None, by_key: dict) -> float | None:
+    """row's time over that of the row named ``other`` in its section (None if absent)."""
+    if other is None or (row.section, other) not in by_key:
+        return None
+    base = by_key[(row.section, other)].seconds
+    return row.seconds / base if base > 0 else None
+
+
+_COLUMNS = {"section", "name", "seconds", "baseline", "ratio", "floor", "x_floor", "runs", "scaled_from_subset"}
+
+
 def _ratios(rows: list[Row]) -> list[dict]:
     out = []
     by_key = {(r.section, r.name): r for r in rows}
     for r in rows:
-        total = r.seconds
-        ratio = None
-        if r.baseline is not None and (r.section, r.baseline) in by_key:
-            base = by_key[(r.section, r.baseline)].seconds
-            ratio = total / base if base > 0 else None
         out.append(
-            {"section": r.section, "name": r.name, "seconds": total, "baseline": r.baseline,
-             "ratio": ratio, "scaled_from_subset": r.scale != 1.0, **r.extra}
+            {"section": r.section, "name": r.name, "seconds": r.seconds, "baseline": r.baseline,
+             "ratio": _over(r, r.baseline, by_key), "floor": r.floor, "x_floor": _over(r, r.floor, by_key),
+             "runs": r.runs, "scaled_from_subset": r.scale != 1.0, **r.extra}
         )
     return out
 
@@ -48,17 +55,23 @@ def main(argv: list[str]) -> int:
         rows.extend(mod.run())
     results = _ratios(rows)
     section = None
-    print(f"{'section':<24} {'case':<52} {'time':>11} {'x baseline':>12}  figures")
+    print(f"{'section':<24} {'case':<52} {'time':>11} {'x baseline':>12} {'x floor':>8} {'runs':>4}  figures")
     for r in results:
         if r["section"] != section:
             section = r["section"]
             print("-" * 120)
         ratio = "" if r["ratio"] is None else f"{r['ratio']:.3g} x {r['baseline']}"
+        floor = "" if r["x_floor"] is None else f"{r['x_floor']:.3g}"
+        runs = f"{r['runs']}" if r["runs"] else ""
         figs = ", ".join(f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}" for k, v in r.items()
-                         if k not in {"section", "name", "seconds", "baseline", "ratio", "scaled_from_subset"})
+                         if k not in _COLUMNS)
         star = "*" if r["scaled_from_subset"] else " "
-        print(f"{r['section']:<24} {r['name']:<52} {r['seconds'] * 1e3:>9.3f}ms{star} {ratio:>12}  {figs}")
+        print(f"{r['section']:<24} {r['name']:<52} {r['seconds'] * 1e3:>9.3f}ms{star} {ratio:>12} {floor:>8} "
+              f"{runs:>4}  "
+              f"{figs}")
     print("* timed on a subset and scaled to the full task")
+    print("time: the best of `runs` runs in this process (candidates of a section run in turn each round); "
+          "x floor: over the section's floor row, the least work the job needs")
     meta = {"python": platform.python_version(), "machine": platform.machine(), "processor": platform.processor()}
     (HERE / "results.json").write_text(json.dumps({"meta": meta, "rows": results}, indent=1) + "\n")
     print(f"wrote {HERE / 'results.json'}")

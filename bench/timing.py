@@ -17,6 +17,9 @@ class Row:
     baseline : name of the row in the same section that ``ratio`` divides by.
     scale : the measured call did 1/scale of the task (peers timed on a subset).
     extra : other figures (errors, counts, memory), printed and saved as they are.
+    floor : name of the row in the same section that times the least work the job
+        needs (the table prints ``seconds`` over that row's as "x floor").
+    runs : how many runs ``seconds`` is the best of (0: not stated).
     """
 
     section: str
@@ -25,6 +28,8 @@ class Row:
     baseline: str | None = None
     scale: float = 1.0
     extra: dict = field(default_factory=dict)
+    floor: str | None = None
+    runs: int = 0
 
 
 def best_time(fn: Callable[[], object], repeat: int = 5, min_time: float = 0.0) -> float:
@@ -42,4 +47,20 @@ def best_time(fn: Callable[[], object], repeat: int = 5, min_time: float = 0.0) 
         count += 1
         if count >= 1000:
             break
+    return best
+
+
+def best_of(fns: dict[str, Callable[[], object]], runs: int = 7, number: int = 1) -> dict[str, float]:
+    """Best wall time in seconds of one call of each function, over ``runs`` rounds in
+    one process. Each round calls every function in turn (``number`` calls each, the
+    time divided by ``number``: for calls of microseconds), so a slow spell of a noisy
+    machine falls on all of them alike and the ratio of two bests compares like with like.
+    """
+    best = dict.fromkeys(fns, float("inf"))
+    for _ in range(max(1, runs)):
+        for name, fn in fns.items():
+            start = time.perf_counter()
+            for _ in range(number):
+                fn()
+            best[name] = min(best[name], (time.perf_counter() - start) / number)
     return best

@@ -293,21 +293,27 @@ class PiecewiseBezier:
     def _segments(self, t: np.ndarray) -> np.ndarray:
         """Segment index of each t (flat, inside the domain): the number of interior
         breakpoints <= t, as ``searchsorted`` gives it, found by the fastest exact way."""
-        n = t.size
-        if n >= max(_SMALL, self.n_segments) and _non_decreasing(t):
-            # sorted input (how animation samples): where each breakpoint falls among the t
-            pos = np.searchsorted(t, self._inner, side="left")
-            counts = np.diff(pos, prepend=0, append=n)
-            return np.repeat(np.arange(self.n_segments), counts)
-        if n <= _BLOCK:
+        seg = self._sorted_segments(t)
+        if seg is not None:
+            return seg
+        if t.size <= _BLOCK:
             return self._find(t)
-        return np.concatenate([self._find(t[i : i + _BLOCK]) for i in range(0, n, _BLOCK)])
+        return np.concatenate([self._find(t[i : i + _BLOCK]) for i in range(0, t.size, _BLOCK)])
+
+    def _sorted_segments(self, t: np.ndarray) -> np.ndarray | None:
+        """``_segments`` of a non-decreasing t (how animation samples) from where each
+        breakpoint falls among the t; None for other t, or too few for this to pay."""
+        n = t.size
+        if n < max(_SMALL, self.n_segments) or not _non_decreasing(t):
+            return None
+        pos = np.searchsorted(t, self._inner, side="left")
+        return np.repeat(np.arange(self.n_segments), np.diff(pos, prepend=0, append=n))
 
     def _find(self, t: np.ndarray) -> np.ndarray:
         """``_segments`` for any order of t: a bucket table over the domain, then at most
-        a few exact comparisons with the breakpoints; ``searchsorted`` when clustered
-        breakpoints would need more."""
-        finder = self._segment_finder()
+        a few exact comparisons with the breakpoints; ``searchsorted`` for a few t (no
+        table to build) and when clustered breakpoints would need more comparisons."""
+        finder = None if t.size < _SMALL else self._segment_finder()
         if finder is None:
             return np.searchsorted(self._inner, t, side="right")
         steps, last, scale, first, nxt = finder
@@ -399,7 +405,7 @@ class PiecewiseBezier:
                 return point
         shape, tl, tr, _ = self._prepare(t, extrapolate)
         n = tl.size
-        seg = self._segments(tl) if (n <= _SMALL or _non_decreasing(tl)) else None
+        seg = self._sorted_segments(tl)
         table = self._table(0)
         dim = self.dim
         out = np.empty((n, dim))
