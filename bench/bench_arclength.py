@@ -7,6 +7,10 @@ each step measured by an independent fine reference (Gauss-Legendre, 24 nodes, o
 piece between consecutive parameters and the curve's breakpoints; L the same reference
 summed over 20,000 equal parameter steps). Peers too slow for 10,000 points are timed on
 consecutive pairs of the same targets and scaled (marked * in the table).
+
+The floor is the least work the job needs: the speed once at each Gauss node of the
+final table (no adaptive refinement, no inversion), then the 10,000 points. Our rows
+are the best of ``RUNS`` rounds in this process, run in turn in each round.
 """
 
 from __future__ import annotations
@@ -20,12 +24,14 @@ from addon.core import CatmullRom
 from addon.core.arclength import ArcLengthTable, equal_arc_parameters
 
 from . import article_baseline
-from .timing import Row, best_time
+from .timing import Row, best_of, best_time
 
 SECTION = "arclength equal-arc"
 N = 10_000
 EVAL = "curve(t) at 10,000 parameters"
 OURS = "ours: table + 10,000 equal-arc points"
+FLOOR = "floor: speed at the table's Gauss nodes + the points"
+RUNS = 15
 
 
 def _fine_reference(curve, t: np.ndarray) -> np.ndarray:
@@ -73,33 +79,41 @@ def run() -> list[Row]:
 
     # plain evaluation at 10,000 parameters: the yardstick (the goal is ~20x of it)
     t_uniform = np.linspace(a, b, N)
-    t_eval = best_time(lambda: curve(t_uniform), repeat=20, min_time=0.3)
-    rows.append(Row(SECTION, EVAL, t_eval))
 
-    # ours: build the table and sample (fresh curve each call, so no cached table)
+    # ours: build the table and sample (fresh table each call, so nothing cached)
     def ours():
         table = ArcLengthTable(curve)
         return curve(equal_arc_parameters(table, N))
 
-    t_ours = best_time(ours, repeat=10, min_time=0.5)
     table = ArcLengthTable(curve)
+    # the floor: the speed once at each Gauss node of the final table, and the N points
+    gauss = 0.5 * (np.polynomial.legendre.leggauss(8)[0] + 1.0)  # the table's 8 nodes per panel, on [0, 1]
+    nodes = (table.panel_t[:-1, None] + np.diff(table.panel_t)[:, None] * gauss).ravel()
+
+    def floor():
+        curve.speed(nodes)
+        return curve(t_uniform)
+
+    best = best_of({"eval": lambda: curve(t_uniform), "ours": ours,
+                    "sample": lambda: curve(equal_arc_parameters(table, N)),
+                    "build": lambda: ArcLengthTable(curve), "floor": floor}, RUNS)
+    rows.append(Row(SECTION, EVAL, best["eval"], runs=RUNS))
     t_ours_param = equal_arc_parameters(table, N)
     err_ours = float(np.abs(_fine_reference(curve, t_ours_param) / step - 1.0).max())
     round_trip = float(np.abs(table.s(t_ours_param) - np.linspace(0, table.length, N)).max() / table.length)
     few = np.linspace(0, N - 1, 200).astype(int)
     pos_ours = _position_error(curve, t_ours_param[few], few, grid, cum)
-    rows.append(Row(SECTION, OURS, t_ours, baseline=EVAL,
+    rows.append(Row(SECTION, OURS, best["ours"], baseline=EVAL, floor=FLOOR, runs=RUNS,
                     extra={"max_spacing_error": err_ours, "max_position_error": pos_ours, "round_trip": round_trip,
                            "panels": table.n_panels}))
-    t_sample = best_time(lambda: curve(equal_arc_parameters(table, N)), repeat=20, min_time=0.5)
-    rows.append(Row(SECTION, "ours: 10,000 points from a built table", t_sample, baseline=EVAL))
-    t_build = best_time(lambda: ArcLengthTable(curve), repeat=10, min_time=0.3)
-    rows.append(Row(SECTION, "ours: table build alone", t_build, baseline=EVAL))
+    rows.append(Row(SECTION, "ours: 10,000 points from a built table", best["sample"], baseline=EVAL, runs=RUNS))
+    rows.append(Row(SECTION, "ours: table build alone", best["build"], baseline=EVAL, runs=RUNS))
+    rows.append(Row(SECTION, FLOOR, best["floor"], baseline=EVAL, runs=RUNS, extra={"nodes": nodes.size}))
 
     # ours through the bare speed protocol (how rotation curves use it)
     class SpeedOnly:
         domain, breakpoints, cyclic = curve.domain, curve.breakpoints, False
-        speed = staticmethod(curve.speed)
+        speed = staticmethod(lambda t: curve.speed(t))  # a plain function: no Bezier-form mark
 
     def protocol():
         return equal_arc_parameters(ArcLengthTable(SpeedOnly()), N)
