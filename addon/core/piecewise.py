@@ -77,14 +77,20 @@ def _non_decreasing(t: np.ndarray) -> bool:
     return bool((step[1:] >= step[:-1]).all() and (t[1:] >= t[:-1]).all())
 
 
-def _horner(table: np.ndarray, seg: np.ndarray, u: np.ndarray) -> np.ndarray:
+def _gather(seg: np.ndarray):
+    """``pick`` for ``_horner``: a per-segment row's values at segments seg."""
+    return lambda values: values[seg]
+
+
+def _horner(table: np.ndarray, pick, u: np.ndarray) -> np.ndarray:
     """One coordinate by Horner's rule: table (q+1, m) monomial coefficients, highest
-    power first; seg and u (n,). Each step multiplies by u and adds (the same two
-    roundings, in the same order, for every path that evaluates the curve)."""
-    acc = table[0][seg]
+    power first; ``pick`` maps a per-segment row (m,) to its values at the n points
+    (``_gather`` or the sorted path's repeat); u (n,). Each step multiplies by u and adds
+    (the same two roundings, in the same order, for every path that evaluates the curve)."""
+    acc = pick(table[0])
     for row in table[1:]:
         acc *= u
-        acc += row[seg]
+        acc += pick(row)
     return acc
 
 
@@ -301,13 +307,18 @@ class PiecewiseBezier:
         return np.concatenate([self._find(t[i : i + _BLOCK]) for i in range(0, t.size, _BLOCK)])
 
     def _sorted_segments(self, t: np.ndarray) -> np.ndarray | None:
-        """``_segments`` of a non-decreasing t (how animation samples) from where each
-        breakpoint falls among the t; None for other t, or too few for this to pay."""
+        """``_segments`` of a non-decreasing t (how animation samples); None for other t,
+        or too few for this to pay."""
+        bounds = self._sorted_bounds(t)
+        return None if bounds is None else np.repeat(np.arange(self.n_segments), np.diff(bounds))
+
+    def _sorted_bounds(self, t: np.ndarray) -> np.ndarray | None:
+        """For a non-decreasing t: where each segment's run of t starts, and n at the end
+        (m+1,), from where each interior breakpoint falls among the t; else None."""
         n = t.size
         if n < max(_SMALL, self.n_segments) or not _non_decreasing(t):
             return None
-        pos = np.searchsorted(t, self._inner, side="left")
-        return np.repeat(np.arange(self.n_segments), np.diff(pos, prepend=0, append=n))
+        return np.concatenate([[0], np.searchsorted(t, self._inner, side="left"), [n]])
 
     def _find(self, t: np.ndarray) -> np.ndarray:
         """``_segments`` for any order of t: a bucket table over the domain, then at most
@@ -382,7 +393,7 @@ class PiecewiseBezier:
             s, uu, o = seg[i : i + _BLOCK], flat[i : i + _BLOCK], out[i : i + _BLOCK]
             scale = self._inv_h[s] ** order if order else None
             for j in range(table.shape[1]):
-                acc = _horner(table[:, j], s, uu)
+                acc = _horner(table[:, j], _gather(s), uu)
                 if scale is not None:
                     acc *= scale
                 o[:, j] = acc
@@ -405,23 +416,29 @@ class PiecewiseBezier:
                 return point
         shape, tl, tr, _ = self._prepare(t, extrapolate)
         n = tl.size
-        seg = self._sorted_segments(tl)
+        bounds = self._sorted_bounds(tl)
         table = self._table(0)
         dim = self.dim
         out = np.empty((n, dim))
         for i in range(0, n, _BLOCK):
-            tc = tr[i : i + _BLOCK]
-            s = self._find(tl[i : i + _BLOCK]) if seg is None else seg[i : i + _BLOCK]
-            u = tc - self._breaks[s]
-            u *= self._inv_h[s]
+            if bounds is None:
+                pick = _gather(self._find(tl[i : i + _BLOCK]))
+            else:  # sorted: each segment's values repeated over its run (no gathers)
+                lo, hi = np.searchsorted(bounds, [i, min(i + _BLOCK, n) - 1], side="right") - 1
+                runs = np.diff(np.clip(bounds[lo : hi + 2], i, i + _BLOCK))
+
+                def pick(values, lo=lo, hi=hi, runs=runs):
+                    return np.repeat(values[lo : hi + 1], runs)
+            u = tr[i : i + _BLOCK] - pick(self._breaks)
+            u *= pick(self._inv_h)
             o = out[i : i + _BLOCK]
             if self._weights is None:
                 for j in range(dim):
-                    o[:, j] = _horner(table[:, j], s, u)
+                    o[:, j] = _horner(table[:, j], pick, u)
             else:
-                w = _horner(table[:, dim], s, u)
+                w = _horner(table[:, dim], pick, u)
                 for j in range(dim):
-                    np.divide(_horner(table[:, j], s, u), w, out=o[:, j])
+                    np.divide(_horner(table[:, j], pick, u), w, out=o[:, j])
         return out.reshape(shape + (dim,))
 
     def _evaluate_number(self, t: float, extrapolate: str | None) -> np.ndarray | None:
