@@ -2,11 +2,17 @@
 floor: the least work the job needs in numpy.
 
 The floor of an evaluation (``_floor_horner``): with the segment of every parameter
-and its local u already known (the lookup is left out, so this bounds from below), one
-gather, one multiply and one add per monomial coefficient and coordinate (numpy has no
-fused multiply-add ufunc), in cache-sized blocks, into the (n, d) result. Anything in
+and its local u already known (the lookup is left out, so this bounds from below), per
+monomial coefficient and coordinate one spread of the segment's value over the points
+(a gather; for sorted parameters a repeat over each segment's run, which is cheaper),
+one multiply and one add (numpy has no fused multiply-add ufunc), in cache-sized
+blocks, into the (n, d) result. Anything in
 numpy that evaluates a piecewise polynomial does at least that. For one parameter the
 floor is the same work in Python floats plus the one numpy array of the result.
+
+Curves: a uniform Catmull-Rom of 1,000 cubic segments through a 3-D random walk, at
+1e6 parameters in random order and sorted, and at one number; a rational NURBS of
+degree 3 on 100 random points, random knots and weights, at 1e5 random parameters.
 
 Every time is the best of several rounds in this process; in each round every
 candidate of a section runs once, in turn (``best_of``).
@@ -37,19 +43,36 @@ def _soa_horner(coef: list[np.ndarray], breaks: np.ndarray, t: np.ndarray) -> np
     return out
 
 
-def _floor_horner(table: np.ndarray, seg: np.ndarray, u: np.ndarray, weighted: bool = False) -> np.ndarray:
-    """The floor: table (p+1, D, m) monomial rows, seg and u (n,) given; one gather,
-    multiply and add per coefficient, blocks of ``BLOCK``; rational: D - 1 divisions."""
+def _block_picks(seg: np.ndarray, sorted_runs: bool) -> list:
+    """Per block of ``BLOCK`` parameters, the cheapest numpy way to spread a per-segment
+    row (m,) over the block's points, given their segments: a gather (``row[seg]``) for
+    any order, or, for sorted parameters, the row's slice repeated over each run."""
+    picks = []
+    for i in range(0, seg.size, BLOCK):
+        s = seg[i : i + BLOCK]
+        if sorted_runs:
+            lo = int(s[0])
+            runs = np.bincount(s - lo)
+            picks.append(lambda row, lo=lo, runs=runs: np.repeat(row[lo : lo + runs.size], runs))
+        else:
+            picks.append(lambda row, s=s: row[s])
+    return picks
+
+
+def _floor_horner(table: np.ndarray, picks: list, u: np.ndarray, weighted: bool = False) -> np.ndarray:
+    """The floor: table (p+1, D, m) monomial rows, u (n,) and the per-block picks
+    (``_block_picks``) given; per coefficient one pick, one multiply and one add, in
+    blocks of ``BLOCK``; rational: D - 1 divisions."""
     n, dim = u.size, table.shape[1] - weighted
     out = np.empty((n, dim))
-    for i in range(0, n, BLOCK):
-        s, uu, o = seg[i : i + BLOCK], u[i : i + BLOCK], out[i : i + BLOCK]
+    for k, i in enumerate(range(0, n, BLOCK)):
+        pick, uu, o = picks[k], u[i : i + BLOCK], out[i : i + BLOCK]
         cols = []
         for j in range(table.shape[1]):
-            acc = table[0, j][s]
+            acc = pick(table[0, j])
             for row in table[1:, j]:
                 acc *= uu
-                acc += row[s]
+                acc += pick(row)
             cols.append(acc)
         for j in range(dim):
             if weighted:
@@ -82,30 +105,31 @@ def _cubic_rows() -> list[Row]:
     ppoly = PPoly(table.transpose(0, 2, 1) / (h[None, :, None] ** np.arange(3, -1, -1)[:, None, None]), breaks)
     rows: list[Row] = []
     for order, tt in (("random", t), ("sorted", t_sorted)):
-        sec = f"eval cubic 1e6 x 1000 seg, {order} t"
+        sec = f"eval cubic {order} 1e6"
         seg = np.clip(np.searchsorted(breaks, tt, side="right") - 1, 0, curve.n_segments - 1)
         u = (tt - breaks[seg]) / h[seg]
-        floor_name = "numpy floor: gather+mul+add per coefficient (lookup given)"
+        picks = _block_picks(seg, order == "sorted")
+        floor_name = f"numpy floor: {'repeat' if order == 'sorted' else 'gather'}+mul+add per coef (lookup given)"
         best = best_of({
             "ppoly": lambda tt=tt: ppoly(tt),
             "ours": lambda tt=tt: curve(tt),
-            "floor": lambda s=seg, u=u: _floor_horner(table, s, u),
+            "floor": lambda p=picks, u=u: _floor_horner(table, p, u),
             "soa": lambda tt=tt: _soa_horner(list(table.transpose(0, 2, 1)), breaks, tt),
         }, RUNS)
         goal = "<= 1.5x" if order == "random" else "<= 2x"
-        base = "scipy PPoly (compiled; baseline)"
+        base = "scipy PPoly (baseline)"
         rows += [
             Row(sec, base, best["ppoly"], floor=floor_name, runs=RUNS),
             Row(sec, "spline_motion curve(t)", best["ours"], base, floor=floor_name, runs=RUNS,
                 extra={"max_diff_ppoly": float(np.abs(curve(tt) - ppoly(tt)).max()), "goal": goal}),
             Row(sec, floor_name, best["floor"], base, runs=RUNS,
-                extra={"max_diff_ours": float(np.abs(curve(tt) - _floor_horner(table, seg, u)).max())}),
+                extra={"max_diff_ours": float(np.abs(curve(tt) - _floor_horner(table, picks, u)).max())}),
             Row(sec, "numpy SoA Horner, (n, d) layout (older baseline)", best["soa"], base, floor=floor_name,
                 runs=RUNS),
         ]
-    rows += _scalar_rows(curve, ppoly)
-    rows += _peer_rows(curve, pts, ctrl, t)
-    return rows
+        if order == "random":
+            rows += _peer_rows(curve, pts, ctrl, t, sec)
+    return rows + _scalar_rows(curve, ppoly)
 
 
 def _scalar_rows(curve, ppoly) -> list[Row]:
@@ -123,7 +147,7 @@ def _scalar_rows(curve, ppoly) -> list[Row]:
             acc = [x * u + y for x, y in zip(acc, row)]
         return np.array(acc)
 
-    sec = "eval cubic, one parameter"
+    sec = "eval cubic one t"
     floor_name = "floor: bisect + Horner in floats + np.array"
     base = "scipy PPoly(0.3) (baseline)"
     number = 2000
@@ -138,12 +162,11 @@ def _scalar_rows(curve, ppoly) -> list[Row]:
     ]
 
 
-def _peer_rows(curve, pts, ctrl, t) -> list[Row]:
+def _peer_rows(curve, pts, ctrl, t, sec: str) -> list[Row]:
     """The pure-Python peers, timed on 2,000 parameters and scaled."""
     import splines
     from geomdl import BSpline as GB
 
-    sec = "eval cubic 1e6 x 1000 seg, random t"
     peer = splines.CatmullRom(pts)
     sub = t[:2000]
     scale = t.size / sub.size
@@ -184,17 +207,18 @@ def _nurbs_rows() -> list[Row]:
     seg = np.clip(np.searchsorted(breaks, t, side="right") - 1, 0, curve.n_segments - 1)
     u = (t - breaks[seg]) / np.diff(breaks)[seg]
 
-    sec = "eval NURBS deg3 100 pts 1e5"
-    base = "scipy BSpline homogeneous (baseline)"
-    floor_name = "numpy floor: gather+mul+add per coefficient, 3 divisions"
+    sec = "eval NURBS deg3 1e5"
+    base = "scipy BSpline homog. (baseline)"
+    floor_name = "numpy floor: gather+mul+add per coef, 3 divisions"
+    picks = _block_picks(seg, False)
     best = best_of({"scipy": scipy_eval, "ours": lambda: curve(t),
-                    "floor": lambda: _floor_horner(table, seg, u, weighted=True)}, RUNS)
+                    "floor": lambda: _floor_horner(table, picks, u, weighted=True)}, RUNS)
     rows = [
         Row(sec, base, best["scipy"], floor=floor_name, runs=RUNS),
         Row(sec, "spline_motion curve(t)", best["ours"], base, floor=floor_name, runs=RUNS,
             extra={"max_diff": float(np.abs(curve(t) - scipy_eval()).max()), "goal": "<= 1.2x"}),
         Row(sec, floor_name, best["floor"], base, runs=RUNS,
-            extra={"max_diff_ours": float(np.abs(curve(t) - _floor_horner(table, seg, u, True)).max())}),
+            extra={"max_diff_ours": float(np.abs(curve(t) - _floor_horner(table, picks, u, True)).max())}),
         Row(sec, "spline_motion construction", best_time(lambda: NURBS(pts, p, knots, w), 5), runs=5),
     ]
     from geomdl import NURBS as GN
