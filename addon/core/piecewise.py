@@ -449,9 +449,8 @@ class PiecewiseBezier:
         if not isfinite(t):
             return None
         if self._scalar_data is None:
-            rows = np.stack(self._coefficients(0), axis=1)  # (m, p+1, D)
-            self._scalar_data = (self._breaks.tolist(), self._inv_h.tolist(), rows)
-        breaks, inv_h, rows = self._scalar_data
+            self._scalar_data = (self._breaks.tolist(), self._inv_h.tolist())
+        breaks, inv_h = self._scalar_data
         a, b = breaks[0], breaks[-1]
         raw = t
         if self.cyclic:
@@ -466,7 +465,7 @@ class PiecewiseBezier:
                 raw = t
         seg = min(max(bisect_right(breaks, t) - 1, 0), len(inv_h) - 1)
         u = (raw - breaks[seg]) * inv_h[seg]
-        coef = rows[seg].tolist()
+        coef = self._table(0)[:, :, seg].tolist()  # (p+1, D)
         acc = coef[0]
         for c in coef[1:]:
             acc = [x * u + y for x, y in zip(acc, c)]
