@@ -24,7 +24,8 @@ EXTRAPOLATE = ("raise", "clamp", "extend")
 # Parameters per block of the evaluation loop: a block's temporaries (a few arrays of
 # _BLOCK floats) stay in the L2 cache; the Python loop runs once per block, not per point.
 _BLOCK = 8192
-# Below this many parameters one whole-array pass costs less than the block machinery.
+# Below this many parameters the lookup bisects (no bucket table to build) and sorted
+# input takes no path of its own.
 _SMALL = 64
 _NUMBERS = (float, int, np.float64)  # exact types the scalar fast path takes (not bool)
 
