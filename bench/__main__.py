@@ -71,7 +71,8 @@ def main(argv: list[str]) -> int:
               f"{figs}")
     print("* timed on a subset and scaled to the full task")
     print("time: the best of `runs` runs in this process (candidates of a section run in turn each round); "
-          "x floor: over the section's floor row, the least work the job needs")
+          "x floor: over the section's floor row, the least work the job needs; "
+          "eval and arclength time this thread's CPU time, the others wall time")
     meta = {"python": platform.python_version(), "machine": platform.machine(), "processor": platform.processor()}
     (HERE / "results.json").write_text(json.dumps({"meta": meta, "rows": results}, indent=1) + "\n")
     print(f"wrote {HERE / 'results.json'}")

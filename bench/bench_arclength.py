@@ -10,7 +10,8 @@ consecutive pairs of the same targets and scaled (marked * in the table).
 
 The floor is the least work the job needs: the speed once at each Gauss node of the
 final table (no adaptive refinement, no inversion), then the 10,000 points. Our rows
-are the best of ``RUNS`` rounds in this process, run in turn in each round.
+are the best of ``RUNS`` rounds in this process, run in turn in each round, in this
+thread's CPU time (single-threaded work: the time other jobs hold the cores is left out).
 """
 
 from __future__ import annotations
@@ -96,7 +97,7 @@ def run() -> list[Row]:
 
     best = best_of({"eval": lambda: curve(t_uniform), "ours": ours,
                     "sample": lambda: curve(equal_arc_parameters(table, N)),
-                    "build": lambda: ArcLengthTable(curve), "floor": floor}, RUNS)
+                    "build": lambda: ArcLengthTable(curve), "floor": floor}, RUNS, clock=time.thread_time)
     rows.append(Row(SECTION, EVAL, best["eval"], runs=RUNS))
     t_ours_param = equal_arc_parameters(table, N)
     err_ours = float(np.abs(_fine_reference(curve, t_ours_param) / step - 1.0).max())

@@ -15,11 +15,14 @@ Curves: a uniform Catmull-Rom of 1,000 cubic segments through a 3-D random walk,
 degree 3 on 100 random points, random knots and weights, at 1e5 random parameters.
 
 Every time is the best of several rounds in this process; in each round every
-candidate of a section runs once, in turn (``best_of``).
+candidate of a section runs once, in turn (``best_of``). The clock is this thread's
+CPU time (every candidate is single-threaded), so the time other jobs hold the shared
+cores is left out; wall time on a loaded machine moved the ratios by 2x between runs.
 """
 
 from __future__ import annotations
 
+import time
 from bisect import bisect_right
 
 import numpy as np
@@ -29,6 +32,7 @@ from addon.core import NURBS, CatmullRom
 from .timing import Row, best_of, best_time
 
 RUNS = 9
+CLOCK = time.thread_time  # CPU time of this thread: every candidate here is single-threaded
 BLOCK = 8192
 
 
@@ -115,7 +119,7 @@ def _cubic_rows() -> list[Row]:
             "ours": lambda tt=tt: curve(tt),
             "floor": lambda p=picks, u=u: _floor_horner(table, p, u),
             "soa": lambda tt=tt: _soa_horner(list(table.transpose(0, 2, 1)), breaks, tt),
-        }, RUNS)
+        }, RUNS, clock=CLOCK)
         goal = "<= 1.5x" if order == "random" else "<= 2x"
         base = "scipy PPoly (baseline)"
         rows += [
@@ -151,7 +155,7 @@ def _scalar_rows(curve, ppoly) -> list[Row]:
     floor_name = "floor: bisect + Horner in floats + np.array"
     base = "scipy PPoly(0.3) (baseline)"
     number = 2000
-    best = best_of({"ppoly": lambda: ppoly(0.3), "ours": lambda: curve(0.3), "floor": floor}, RUNS, number)
+    best = best_of({"ppoly": lambda: ppoly(0.3), "ours": lambda: curve(0.3), "floor": floor}, RUNS, number, clock=CLOCK)
     assert np.abs(floor() - curve(0.3)).max() < 1e-12
     return [
         Row(sec, base, best["ppoly"], floor=floor_name, runs=RUNS),
@@ -212,7 +216,7 @@ def _nurbs_rows() -> list[Row]:
     floor_name = "numpy floor: gather+mul+add per coef, 3 divisions"
     picks = _block_picks(seg, False)
     best = best_of({"scipy": scipy_eval, "ours": lambda: curve(t),
-                    "floor": lambda: _floor_horner(table, picks, u, weighted=True)}, RUNS)
+                    "floor": lambda: _floor_horner(table, picks, u, weighted=True)}, RUNS, clock=CLOCK)
     rows = [
         Row(sec, base, best["scipy"], floor=floor_name, runs=RUNS),
         Row(sec, "spline_motion curve(t)", best["ours"], base, floor=floor_name, runs=RUNS,

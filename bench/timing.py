@@ -50,17 +50,21 @@ def best_time(fn: Callable[[], object], repeat: int = 5, min_time: float = 0.0) 
     return best
 
 
-def best_of(fns: dict[str, Callable[[], object]], runs: int = 7, number: int = 1) -> dict[str, float]:
-    """Best wall time in seconds of one call of each function, over ``runs`` rounds in
-    one process. Each round calls every function in turn (``number`` calls each, the
-    time divided by ``number``: for calls of microseconds), so a slow spell of a noisy
-    machine falls on all of them alike and the ratio of two bests compares like with like.
+def best_of(
+    fns: dict[str, Callable[[], object]], runs: int = 7, number: int = 1, clock: Callable[[], float] = time.perf_counter
+) -> dict[str, float]:
+    """Best time in seconds of one call of each function, over ``runs`` rounds in one
+    process. Each round calls every function in turn (``number`` calls each, the time
+    divided by ``number``: for calls of microseconds), so a slow spell of a noisy machine
+    falls on all of them alike and the ratio of two bests compares like with like.
+    ``clock``: wall time by default; ``time.thread_time`` (this thread's CPU time) leaves
+    out the time other processes hold the cores, for single-threaded candidates.
     """
     best = dict.fromkeys(fns, float("inf"))
     for _ in range(max(1, runs)):
         for name, fn in fns.items():
-            start = time.perf_counter()
+            start = clock()
             for _ in range(number):
                 fn()
-            best[name] = min(best[name], (time.perf_counter() - start) / number)
+            best[name] = min(best[name], (clock() - start) / number)
     return best
