@@ -546,6 +546,8 @@ CUSP = [(0, 0, 0), (0, 0, 0), (0, 0, 1.744140625), (0, 0, 1)]  # straight out an
 @given(st.lists(st.tuples(coords, coords, coords), min_size=4, max_size=4), st.booleans(), st.booleans())
 @example(NEAR_CUSP, False, False)
 @example(CUSP, False, False)
+@example([(0.4609375, -2.0, -1.0625), (-2.890625, -0.421875, 0.0), (-2.890625, -0.4375, -0.125),
+          (-0.53125, 0.328125, 0.34375)], False, False)
 def test_any_cubic_segment(points, pinch_start, pinch_end):
     """Any cubic (coincident handles, straight, looped, cusped): fast and protocol paths
     agree with scipy quad, and the inverse round-trips."""
@@ -558,7 +560,9 @@ def test_any_cubic_segment(points, pinch_start, pinch_end):
     table = curve.arclength()
     expected = quad(curve.speed, 0, 1, epsabs=1e-14, epsrel=1e-12, limit=500)[0]
     assert table.length == pytest.approx(expected, rel=1e-9, abs=1e-13)
-    assert ArcLengthTable(SpeedOnly(curve)).length == pytest.approx(table.length, rel=1e-11, abs=1e-14)
+    # both paths meet the default tol (1e-10 relative, as documented); they need not agree
+    # closer than that (this cubic: fast path 1.3e-11 off, protocol path exact to 1e-16)
+    assert ArcLengthTable(SpeedOnly(curve)).length == pytest.approx(table.length, rel=1e-10, abs=1e-14)
     if table.length < 1e-9:
         return
     s = np.linspace(0, table.length, 257)
