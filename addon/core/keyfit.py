@@ -8,15 +8,21 @@ a segment's error depends only on its two end keys. The fitter
 
 1. splits every segment that is too far off, all at once per round, measuring at the
    candidate key times only (a cheap first partition: the local key spacing);
-2. then, in blocks of 64 keys side by side, places each next key at the furthest
-   candidate whose segment stays within tol on the full check grid (galloping and
-   bisection, vectorized over the blocks), and redoes windows across the block ends:
-   the fewest keys when shortening a segment never raises its error, within about one
-   key per block otherwise;
-3. a last refine and merge pass catches any segment left over. Where keys on whole
-   frames cannot follow the motion within tol (a tight turn taken fast), the result
-   has a key on every frame there and says its largest error: never more keys than
-   allowed key times (frames), so a sparse bake never writes more than a dense one.
+2. then, in blocks of 32 keys of that partition side by side, places each next key at
+   the furthest candidate whose segment stays within tol (rounds of several trial ends
+   per block, led by the 4th-power growth of the error with the spacing, vectorized
+   over the blocks), checked on a sub-grid of 2 samples per frame: the fewest keys
+   when shortening a segment never raises its error, within about one key per block;
+3. checks every segment on the full check grid, once; a segment that fails there (its
+   error peaks between the sub-grid's samples) is fitted again on the full grid with
+   the next ones, and a last refine and merge pass catches any segment left over.
+   Where keys on whole frames cannot follow the motion within tol (a tight turn taken
+   fast), the result has a key on every frame there and says its largest error: never
+   more keys than allowed key times (frames), so a sparse bake never writes more than
+   a dense one.
+
+The exact motion is evaluated once, on the check grid; error functions that are
+``SampleError``s prepare their side of it once (an Euler error its quaternions).
 
 Errors are measured on the keys and handles rounded to float32, as an F-curve stores
 them, plus a per-sample room for Blender's own float32 arithmetic.
@@ -35,7 +41,7 @@ from math import radians
 import numpy as np
 
 from . import quaternion
-from .euler import EULER_ORDERS, from_euler
+from .euler import EULER_ORDERS
 from .validation import as_parameters
 
 DEFAULT_LOCATION_TOL = 1e-4  # scene units: 0.1 mm at metre scale
@@ -44,46 +50,182 @@ DEFAULT_ROTATION_TOL = radians(0.01)  # radians: 0.01 degree
 ErrorFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 _MAX_ROUNDS = 200
-_BLOCK = 64  # segments per block in the greedy sweep: larger is closer to optimal (more rounds, same samples)
-_WINDOW = 16  # keys on each side of a block end that the second sweep redoes
+_BLOCK = 32  # keys of the first partition per block in the sweep: larger is closer to optimal (more rounds)
+_PROBES = 8  # segment ends tried per start in one round of the search
+_PROBES_FIRST = 12  # in its first round
+_SPREAD = 0.4  # first round: ends from exp(-s) to exp(s) times the predicted reach
+_FIRST_REACH = 1.4  # the first reach of a block, predicted: this times its mean coarse segment
+_ROUNDS_BEFORE_SPLIT = 4  # rounds led by the prediction; then the bracket is split evenly
+_SEARCH_SPF = 2  # samples per frame (at least) of the grid the search checks; the full grid checks the result
+_REPAIR_SPAN = 3  # segments redone on the full grid from one that fails there
 _BLENDER_ULPS = 3.0  # float32 steps (of the largest value) Blender's evaluation may differ from exact
 _MAX_PIECES = 64  # at most this many pieces per bad segment in one refinement round
 
 
 # ----------------------------------------------------------------- error functions
-def distance_error(fitted: np.ndarray, exact: np.ndarray) -> np.ndarray:
-    """Euclidean distance over the c channels, (n, c), (n, c) -> (n,)."""
-    d = fitted - exact
-    d *= d
-    return np.sqrt(d.sum(axis=-1))
+class SampleError:
+    """An error per sample that prepares its exact side once.
+
+    Called as any error function: ``error(fitted (n, c), exact (n, c)) -> (n,)`` (any
+    leading shape, channels last). The fitter instead calls ``reference(exact)`` once
+    on the whole check grid, channel-major (c, N) -> (k, N), and then
+    ``against(fitted (c, n), reference columns (k, n)) -> (n,)`` per check, so that
+    what depends on the exact motion alone (its quaternions, its image under a matrix)
+    is computed once. A plain function (fitted, exact) -> (n,) is an error function
+    too; its exact side is then passed as it is.
+
+    ``search``: a cheaper SampleError that agrees to first order in the difference
+    (a small-angle form), used only to choose keys; the keys are then checked with
+    this one.
+    """
+
+    def __init__(self, name: str, reference: Callable[[np.ndarray], np.ndarray],
+                 against: Callable[[np.ndarray, np.ndarray], np.ndarray], doc: str = "",
+                 search: SampleError | None = None) -> None:
+        self.__name__ = name
+        self.__doc__ = doc
+        self.reference = reference
+        self.against = against
+        self.search = search
+
+    def __call__(self, fitted, exact) -> np.ndarray:
+        f = np.moveaxis(np.asarray(fitted, dtype=float), -1, 0)
+        e = np.moveaxis(np.asarray(exact, dtype=float), -1, 0)
+        return self.against(f, self.reference(e))
+
+    def __repr__(self) -> str:
+        return f"<SampleError {self.__name__}>"
 
 
-def quaternion_angle_error(fitted: np.ndarray, exact: np.ndarray) -> np.ndarray:
+def _as_sample_error(error_fn) -> SampleError:
+    """``error_fn`` as a SampleError (a plain function sees (n, c) rows of the exact motion)."""
+    if isinstance(error_fn, SampleError):
+        return error_fn
+    return SampleError(getattr(error_fn, "__name__", "error_fn"), lambda e: e,
+                       lambda f, e: error_fn(f.T, e.T))
+
+
+def _same(e: np.ndarray) -> np.ndarray:
+    return e
+
+
+def _distance_cm(f: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Euclidean distance between channel-major rows (c, ...) -> (...)."""
+    d = f[0] - r[0]
+    s = d * d
+    for i in range(1, f.shape[0]):
+        d = f[i] - r[i]
+        d *= d
+        s += d
+    return np.sqrt(s, out=s)
+
+
+distance_error = SampleError("distance_error", _same, _distance_cm,
+                             """Euclidean distance over the c channels, (n, c), (n, c) -> (n,).""")
+
+
+def linear_distance_error(matrix) -> SampleError:
+    """Euclidean distance of the channel difference mapped by ``matrix`` (d, c):
+    |M (fitted - exact)|, e.g. local location channels measured in world units
+    through a parent's 3x3 matrix. (n, c), (n, c) -> (n,)."""
+    m = np.array(matrix, dtype=float)
+    if m.ndim != 2:
+        raise ValueError(f"matrix must be 2-D (d, c), got shape {m.shape}")
+
+    def reference(e: np.ndarray) -> np.ndarray:
+        return np.tensordot(m, e, axes=1)
+
+    def against(f: np.ndarray, r: np.ndarray) -> np.ndarray:
+        return _distance_cm(np.tensordot(m, f, axes=1), r)
+
+    return SampleError("linear_distance_error", reference, against, linear_distance_error.__doc__)
+
+
+def _quaternion_angle_cm(f: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Angle between channel-major quaternions f (4, ...) and r (4, ...), any lengths:
+    2 atan2(|vec(r* f)|, |w(r* f)|), which does not depend on either length. NaN where
+    either is zero (|r* f| = |r| |f|)."""
+    rw, rx, ry, rz = r[0], r[1], r[2], r[3]
+    fw, fx, fy, fz = f[0], f[1], f[2], f[3]
+    dw = rw * fw + rx * fx + ry * fy + rz * fz
+    dx = rw * fx - fw * rx - (ry * fz - rz * fy)
+    dy = rw * fy - fw * ry - (rz * fx - rx * fz)
+    dz = rw * fz - fw * rz - (rx * fy - ry * fx)
+    dx *= dx
+    dy *= dy
+    dz *= dz
+    dx += dy
+    dx += dz  # |vec|^2
+    out = np.arctan2(np.sqrt(dx), np.abs(dw))
+    out *= 2.0
+    dw *= dw
+    dw += dx  # |r* f|^2 = |r|^2 |f|^2
+    return np.where(dw > 0, out, np.nan)
+
+
+quaternion_angle_error = SampleError(
+    "quaternion_angle_error", _same, _quaternion_angle_cm,
     """Angle in radians between rotations given as quaternions (n, 4), (w, x, y, z).
 
-    Both are normalized first (Blender normalizes a keyed quaternion before use);
-    q and -q are the same rotation. 2 atan2(|vec(a* b)|, |w(a* b)|): exact for small
-    and large angles alike, range [0, pi]. A zero quaternion gives NaN (never within
-    any tolerance).
-    """
-    with np.errstate(invalid="ignore", divide="ignore"):
-        a = fitted / np.linalg.norm(fitted, axis=-1, keepdims=True)
-        b = exact / np.linalg.norm(exact, axis=-1, keepdims=True)
-    d = quaternion.multiply(quaternion.conjugate(a), b)
-    return 2.0 * np.arctan2(np.linalg.norm(d[..., 1:], axis=-1), np.abs(d[..., 0]))
+    Neither needs unit length (Blender normalizes a keyed quaternion before use, and
+    the angle 2 atan2(|vec(a* b)|, |w(a* b)|) does not depend on the lengths); q and
+    -q are the same rotation. Exact for small and large angles alike, range [0, pi].
+    A zero quaternion gives NaN (never within any tolerance).
+    """)
 
 
-def euler_angle_error(order: str = "XYZ") -> ErrorFn:
+def _euler_quaternions_cm(e: np.ndarray, order: str) -> np.ndarray:
+    """Unit quaternions (4, ...) of channel-major Euler angles (3, ...) (radians, x y z
+    rows) in Blender ``order`` (first letter applied first): q = q_k q_j q_i in closed form."""
+    i, j, k = ("XYZ".index(a) for a in order)
+    par = 1.0 if order in ("XYZ", "YZX", "ZXY") else -1.0  # e_i x e_j = par e_k
+    half = 0.5 * e
+    c, s = np.cos(half), np.sin(half)
+    ci, cj, ck, si, sj, sk = c[i], c[j], c[k], s[i], s[j], s[k]
+    pw, p_i, pj, pk = cj * ci, cj * si, sj * ci, -par * (sj * si)  # q_j q_i
+    q = np.empty((4,) + e.shape[1:])
+    q[0] = ck * pw - sk * pk
+    q[1 + i] = ck * p_i - par * (sk * pj)
+    q[1 + j] = ck * pj + par * (sk * p_i)
+    q[1 + k] = ck * pk + sk * pw
+    return q
+
+
+def euler_angle_error(order: str = "XYZ") -> SampleError:
     """Error function for Euler channels (n, 3) in radians, Blender rotation ``order``:
     the angle in radians between the rotations the fitted and exact angles make."""
     if order not in EULER_ORDERS:
         raise ValueError(f"order must be one of {EULER_ORDERS} (Blender's Euler rotation modes), got {order!r}")
 
-    def error(fitted: np.ndarray, exact: np.ndarray) -> np.ndarray:
-        return quaternion_angle_error(from_euler(fitted, order), from_euler(exact, order))
+    def reference(e: np.ndarray) -> np.ndarray:
+        return _euler_quaternions_cm(e, order)
 
-    error.__name__ = f"euler_angle_error_{order}"
-    return error
+    def against(f: np.ndarray, r: np.ndarray) -> np.ndarray:
+        return _quaternion_angle_cm(_euler_quaternions_cm(f, order), r)
+
+    return SampleError(f"euler_angle_error_{order}", reference, against, euler_angle_error.__doc__,
+                       _euler_linear_error(order))
+
+
+def _euler_linear_error(order: str) -> SampleError:
+    """|J(e) (f - e)|: the angle between the rotations of Euler angles f and e to first
+    order in f - e, with J(e) the map from Euler angle changes to the rotation vector
+    (R = R_k(e_k) R_j(e_j) R_i(e_i): omega = d_k a_k + d_j R_k a_j + d_i R_k R_j a_i)."""
+    i, j, k = ("XYZ".index(a) for a in order)
+    par = 1.0 if order in ("XYZ", "YZX", "ZXY") else -1.0  # a_i x a_j = par a_k
+
+    def reference(e: np.ndarray) -> np.ndarray:
+        cj, sj, ck, sk = np.cos(e[j]), np.sin(e[j]), np.cos(e[k]), np.sin(e[k])
+        return np.stack([e[i], e[j], e[k], cj * ck, par * sk, par * (cj * sk), ck, par * sj])
+
+    def against(f: np.ndarray, r: np.ndarray) -> np.ndarray:
+        di, dj, dk = f[i] - r[0], f[j] - r[1], f[k] - r[2]
+        wi = di * r[3] - dj * r[4]  # in the (a_i, a_j, a_k) basis
+        wj = di * r[5] + dj * r[6]
+        wk = dk - di * r[7]
+        return np.sqrt(wi * wi + wj * wj + wk * wk)
+
+    return SampleError(f"euler_linear_error_{order}", reference, against)
 
 
 def euler_rates(euler: np.ndarray, angular_velocity: np.ndarray, order: str = "XYZ") -> np.ndarray:
@@ -222,20 +364,46 @@ def _hermite(u, h, p0, m0, p1, m1) -> np.ndarray:
 class _Problem:
     """The check grid, the candidate key times and the segment error E(a, b).
 
-    Channel values are kept channel-major, (c, n), so that per-sample arithmetic
-    runs over long contiguous rows; error_fn still sees (n, c) arrays (views)."""
+    Channel values are kept channel-major, (c, n), so that per-sample arithmetic runs
+    over long contiguous rows; the error's reference of the exact motion (its
+    ``SampleError.reference`` on the grid) is computed once."""
 
-    def __init__(self, grid, exact, cand_grid, slopes, slopes_left, error_fn, float32):
-        self.grid = grid
-        self.exact_cm = np.ascontiguousarray(exact.T)  # (c, N)
+    def __init__(self, grid, ref, cand_grid, cand_v, slopes, slopes_left, error: SampleError, float32: bool,
+                 room: np.ndarray):
+        self.grid = grid  # (N,) frames
+        self.ref = ref  # (k, N) the error's reference of the exact motion
         self.cand_grid = cand_grid  # grid index of each candidate key time
         self.cand_t = grid[cand_grid]
-        self.cand_v = exact[cand_grid]  # (nC, c)
+        self.cand_v = cand_v  # (nC, c) exact values at the candidates
         self.cand_s = slopes  # (nC, c) outgoing
         self.cand_sl = slopes_left  # (nC, c) incoming
-        self.error_fn = error_fn
+        self.error = error
         self.float32 = float32
-        self.room = None  # (N,) error allowance added to each sample's error (float32 arithmetic)
+        self.room = room  # (N,) error allowance added to each sample's error (float32 arithmetic)
+        if float32:  # keys as an F-curve stores them
+            self.cand_v32, self.cand_t32 = _f32(cand_v), _f32(self.cand_t)
+
+    def subset(self, keep: np.ndarray, error: SampleError | None = None, ref: np.ndarray | None = None) -> _Problem:
+        """The same problem checked at the grid samples ``keep`` (a mask that holds every
+        candidate), optionally with another error (and its reference there)."""
+        pos = np.cumsum(keep) - 1
+        return _Problem(self.grid[keep], self.ref[:, keep] if ref is None else ref, pos[self.cand_grid],
+                        self.cand_v, self.cand_s, self.cand_sl, self.error if error is None else error,
+                        self.float32, self.room[keep])
+
+    def _sample_errors(self, ia: np.ndarray, ib: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Error at every grid sample of each segment (ia[i], ib[i]), concatenated; the
+        start of each segment's run, and the samples' grid indices."""
+        gs = self.cand_grid[ia]
+        counts = self.cand_grid[ib] - gs + 1
+        starts = np.cumsum(counts) - counts
+        idx = np.arange(int(counts.sum())) + np.repeat(gs - starts, counts)
+        fitted = self._fitted(ia, ib, counts, idx)
+        err = np.asarray(self.error.against(fitted, np.take(self.ref, idx, axis=1)), dtype=float)
+        if err.shape != idx.shape:
+            raise ValueError(f"error_fn must return one error per sample, shape {idx.shape}; got {err.shape}")
+        err[~np.isfinite(err)] = np.inf
+        return err, starts, idx
 
     def segment_errors(self, ia: np.ndarray, ib: np.ndarray, room: bool = True) -> np.ndarray:
         """Max error over the grid samples in [cand_t[ia], cand_t[ib]] for each pair
@@ -243,63 +411,77 @@ class _Problem:
         sample's error counts with its allowance for Blender's float32 arithmetic."""
         if ia.size == 0:
             return np.zeros(0)
-        gs, ge = self.cand_grid[ia], self.cand_grid[ib]
-        counts = ge - gs + 1
-        starts = np.cumsum(counts) - counts
-        seg = np.repeat(np.arange(ia.size), counts)
-        idx = np.arange(int(counts.sum())) - starts[seg] + gs[seg]
-        fitted = _segment_curve(
-            self.grid[idx], seg, self.cand_t[ia], self.cand_t[ib], self.cand_v[ia], self.cand_s[ia],
-            self.cand_v[ib], self.cand_sl[ib], self.float32,
-        )
-        err = np.asarray(self.error_fn(fitted.T, np.take(self.exact_cm, idx, axis=1).T), dtype=float)
-        if err.shape != idx.shape:
-            raise ValueError(f"error_fn must return one error per sample, shape {idx.shape}; got {err.shape}")
-        err = np.where(np.isfinite(err), err, np.inf)
-        if room and self.room is not None:
-            err = err + self.room[idx]
+        err, starts, idx = self._sample_errors(ia, ib)
+        if room:
+            err += self.room[idx]
         return np.maximum.reduceat(err, starts)
+
+    def segment_errors_both(self, ia: np.ndarray, ib: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(with the room, without it): ``segment_errors`` both ways in one pass."""
+        if ia.size == 0:
+            return np.zeros(0), np.zeros(0)
+        err, starts, idx = self._sample_errors(ia, ib)
+        bare = np.maximum.reduceat(err, starts)
+        err += self.room[idx]
+        return np.maximum.reduceat(err, starts), bare
+
+    def _fitted(self, ia: np.ndarray, ib: np.ndarray, counts: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """The Bezier segments (ia, ib) (handles at 1/3 spacing) at their grid samples
+        ``idx`` (``counts`` per segment): channel-major (c, n).
+
+        With ``float32``, key and handle coordinates are rounded to float32 first, as an
+        F-curve stores them, and the curve is evaluated exactly from the rounded ones
+        (x(u) = t is solved to second order in the rounding)."""
+        ta, tb = self.cand_t[ia], self.cand_t[ib]
+        h3 = (tb - ta) / 3.0
+        c0, c3 = self.cand_v[ia], self.cand_v[ib]
+        c1 = c0 + self.cand_s[ia] * h3[:, None]
+        c2 = c3 - self.cand_sl[ib] * h3[:, None]
+        t = self.grid[idx]
+        if self.float32:
+            c0, c1, c2, c3 = self.cand_v32[ia], _f32(c1), _f32(c2), self.cand_v32[ib]
+            x0, x3 = self.cand_t32[ia], self.cand_t32[ib]
+            span = x3 - x0
+            d1 = (_f32(ta + h3) - x0 - span / 3.0) / span  # handle offsets from 1/3 spacing, relative
+            d2 = (_f32(tb - h3) - x3 + span / 3.0) / span
+            per = np.repeat(np.stack([x0, span, d1, d2]), counts, axis=1)
+            u = t - per[0]
+            u /= per[1]
+            v = 1.0 - u
+            w = v * per[2]
+            w += u * per[3]
+            w *= v
+            w *= u
+            w *= 3.0
+            u -= w
+        else:
+            per = np.repeat(np.stack([ta, tb - ta]), counts, axis=1)
+            u = t - per[0]
+            u /= per[1]
+        np.clip(u, 0.0, 1.0, out=u)
+        # monomial coefficients in u per segment (channel-major), then Horner per sample
+        coef = np.stack([c3 - c0 + 3.0 * (c1 - c2), 3.0 * (c0 - 2.0 * c1 + c2), 3.0 * (c1 - c0), c0]).transpose(0, 2, 1)
+        coef = np.repeat(coef, counts, axis=2)  # (4, c, n)
+        out = coef[0]
+        for c in coef[1:]:
+            out *= u
+            out += c
+        return out
 
 
 def _f32(x: np.ndarray) -> np.ndarray:
     return np.asarray(x, dtype=np.float64).astype(np.float32).astype(np.float64)
 
 
-def _segment_curve(t, seg, ta, tb, p0, m0, p1, m1, float32: bool) -> np.ndarray:
-    """The Bezier segments (m of them, handles at 1/3 spacing) at frames t (n,) that
-    lie in segment seg (n,): channel-major (c, n). Key values and slopes are (m, c).
-
-    With ``float32``, key and handle coordinates are rounded to float32 first, as an
-    F-curve stores them, and the curve is evaluated exactly from the rounded ones
-    (x(u) = t is solved to second order in the rounding)."""
-    h3 = ((tb - ta) / 3.0)[:, None]
-    c0, c1, c2, c3 = p0, p0 + m0 * h3, p1 - m1 * h3, p1
-    if float32:
-        c0, c1, c2, c3 = _f32(c0), _f32(c1), _f32(c2), _f32(c3)
-        x = _f32(np.stack([ta, ta + h3[:, 0], tb - h3[:, 0], tb], axis=1))
-        x0, span = x[:, 0], x[:, 3] - x[:, 0]
-        d1 = (x[:, 1] - x0 - span / 3.0) / span  # handle offsets from 1/3 spacing, relative
-        d2 = (x[:, 2] - x[:, 3] + span / 3.0) / span
-        u = (t - x0[seg]) / span[seg]
-        v = 1.0 - u
-        u = np.clip(u - 3.0 * u * v * (v * d1[seg] + u * d2[seg]), 0.0, 1.0)
-    else:
-        u = np.clip((t - ta[seg]) / (tb - ta)[seg], 0.0, 1.0)
-    # monomial coefficients in u per segment (channel-major), then Horner per sample
-    coef = [c3 - c0 + 3.0 * (c1 - c2), 3.0 * (c0 - 2.0 * c1 + c2), 3.0 * (c1 - c0), c0]
-    out = np.take(np.ascontiguousarray(coef[0].T), seg, axis=1)
-    for c in coef[1:]:
-        out *= u
-        out += np.take(np.ascontiguousarray(c.T), seg, axis=1)
-    return out
-
-
-def _refine(prob: _Problem, keys: np.ndarray, tol: float, min_spacing: float) -> np.ndarray:
+def _refine(prob: _Problem, keys: np.ndarray, tol: float, min_spacing: float,
+            seg_err: np.ndarray | None = None) -> np.ndarray:
     """Split every segment whose error exceeds tol, all at once per round, until none
-    does or none can be split (candidates or min_spacing leave no room)."""
+    does or none can be split (candidates or min_spacing leave no room). ``seg_err``:
+    the errors of the segments of ``keys`` when known."""
     cand_t = prob.cand_t
     eps = 1e-9 * max(1.0, float(np.abs(cand_t).max()))
-    seg_err = prob.segment_errors(keys[:-1], keys[1:])
+    if seg_err is None:
+        seg_err = prob.segment_errors(keys[:-1], keys[1:])
     for _ in range(_MAX_ROUNDS):
         bad = np.flatnonzero(seg_err > tol)
         if bad.size == 0:
@@ -351,13 +533,14 @@ def _sweep(prob: _Problem, keys: np.ndarray, tol: float, min_spacing: float, bou
     ``bounds`` are increasing positions in ``keys`` (first 0, last keys.size - 1)
     that cut it into blocks; the keys at the bounds stay. Each block flagged in
     ``redo`` gets new inner keys: from its start, the next key is the furthest
-    candidate whose segment is within tol (galloping, then bisection over candidate
-    indices); other blocks keep theirs. That is the fewest keys for the block when a
-    segment within tol stays within tol when shortened."""
+    candidate whose segment is within tol (``_reach``); other blocks keep theirs.
+    That is the fewest keys for the block when a segment within tol stays within tol
+    when shortened."""
     cand_t = prob.cand_t
     eps = 1e-9 * max(1.0, float(np.abs(cand_t).max()))
     start, end = keys[bounds[:-1]], keys[bounds[1:]]
-    hint = np.maximum((end - start) / np.diff(bounds), 1.0)  # mean segment, in candidate indices
+    # predicted reach (candidate indices): the mean segment of the block, then the last one found
+    guess = _FIRST_REACH * np.maximum((end - start) / np.diff(bounds), 1.0)
     block = int(np.diff(bounds)[redo].max(initial=1))
     owner = np.clip(np.searchsorted(start, keys, side="right") - 1, 0, start.size - 1)
     kept = keys[~redo[owner]]
@@ -369,32 +552,12 @@ def _sweep(prob: _Problem, keys: np.ndarray, tol: float, min_spacing: float, bou
             break
         a, b_end = pos[active], end[active]
         step_min = np.minimum(np.searchsorted(cand_t, cand_t[a] + min_spacing - eps, side="left"), b_end)
-        guess = np.clip(a + np.rint(1.5 * hint[active]).astype(np.int64), step_min, b_end)
-        good = prob.segment_errors(a, guess) <= tol
-        lo = np.where(good, guess, step_min)  # within tol (or the shortest step allowed)
-        hi = np.where(good, b_end + 1, guess)  # beyond tol (b_end + 1: past the block end)
-        # gallop: double the step while it stays within tol, then bisect
-        for _ in range(8):
-            g = np.flatnonzero(good & (hi - lo > 1))
-            if g.size == 0:
-                break
-            probe = np.minimum(a[g] + 2 * (lo[g] - a[g]), hi[g] - 1)
-            ok = prob.segment_errors(a[g], probe) <= tol
-            lo[g] = np.where(ok, probe, lo[g])
-            hi[g] = np.where(ok, hi[g], probe)
-            good[g] = ok
-        for _ in range(64):
-            g = np.flatnonzero(hi - lo > 1)
-            if g.size == 0:
-                break
-            mid = (lo[g] + hi[g]) // 2
-            ok = prob.segment_errors(a[g], mid) <= tol
-            lo[g] = np.where(ok, mid, lo[g])
-            hi[g] = np.where(ok, hi[g], mid)
+        lo = _reach(prob, a, step_min, b_end, guess[active], tol)
         # a key closer than min_spacing before the block end is not allowed: step back
         last = np.searchsorted(cand_t, cand_t[b_end] - min_spacing + eps, side="right") - 1
         nxt = np.where(lo >= b_end, b_end, np.minimum(lo, last))
         nxt = np.where(nxt < step_min, b_end, nxt)
+        guess[active] = np.maximum(lo - a, 1)
         pos[active] = nxt
         found.append(nxt)
         active = active[nxt < b_end]
@@ -403,6 +566,81 @@ def _sweep(prob: _Problem, keys: np.ndarray, tol: float, min_spacing: float, bou
         unfinished[active] = True
         found.append(keys[unfinished[owner] & (keys > pos[owner])])
     return np.unique(np.concatenate(found))
+
+
+def _reach(prob: _Problem, a: np.ndarray, lo: np.ndarray, b_end: np.ndarray, guess: np.ndarray,
+           tol: float) -> np.ndarray:
+    """For starts ``a`` (m,) (candidate indices), the furthest b in (lo, b_end] with
+    E(a, b) <= tol, or ``lo`` (the shortest step allowed) when there is none.
+
+    Rounds of segment ends per start, all starts at once: the first spread around
+    ``guess`` (a predicted reach, in candidate indices), the next around where the
+    measured errors put tol (E grows about as the 4th power of the spacing), every
+    untested end once the bracket holds few. Exact when E grows with b; otherwise
+    some b with E(a, b) <= tol < E(a, b + 1)."""
+    lo = lo.copy()
+    hi = b_end + 1  # beyond tol (b_end + 1: past the block end)
+    e_lo = np.full(a.size, np.nan)  # measured errors at lo and hi (NaN: not measured)
+    e_hi = np.full(a.size, np.nan)
+    first = np.exp(np.linspace(-_SPREAD, _SPREAD, _PROBES_FIRST))
+    later = np.linspace(-1.0, 1.0, _PROBES)
+    big = np.iinfo(np.int64).max
+    for r in range(_MAX_ROUNDS):
+        g = np.flatnonzero(hi - lo > 1)
+        if g.size == 0:
+            break
+        ag, lg, hg = a[g], lo[g], hi[g]
+        k = _PROBES_FIRST if r == 0 else _PROBES
+        if r == 0:
+            probes = np.rint(ag[:, None] + np.maximum(guess[g], 1.0)[:, None] * first)
+        elif r < _ROUNDS_BEFORE_SPLIT:
+            target = _predicted_reach(lg - ag, hg - ag, e_lo[g], e_hi[g], tol)
+            # bracketed: spread over a part of it (the log-linear guess is close); else as wide as at first
+            width = np.log(np.maximum(hg - ag, 1) / np.maximum(lg - ag, 1))
+            spread = np.where(np.isfinite(e_lo[g]) & np.isfinite(e_hi[g]), np.minimum(_SPREAD, 0.25 * width), _SPREAD)
+            probes = np.rint(ag[:, None] + target[:, None] * np.exp(later * spread[:, None]))
+        else:  # guaranteed progress: split the bracket evenly
+            probes = lg[:, None] + ((hg - lg)[:, None] * np.arange(1, k + 1)) // (k + 1)
+        probes = probes.astype(np.int64)
+        few = hg - lg - 1 <= k
+        probes[few] = lg[few, None] + np.arange(1, k + 1)
+        probes = np.sort(np.clip(probes, (lg + 1)[:, None], (hg - 1)[:, None]), axis=1)
+        valid = np.ones(probes.shape, bool)
+        valid[:, 1:] = probes[:, 1:] != probes[:, :-1]
+        rows, cols = np.nonzero(valid)
+        err = np.full(probes.shape, np.nan)
+        err[rows, cols] = prob.segment_errors(ag[rows], probes[rows, cols])
+        # the furthest end within tol, then the nearest one beyond tol past it
+        good = np.where(err <= tol, probes, -1)
+        col = np.argmax(good, axis=1)
+        best = good[np.arange(g.size), col]
+        up = best > lg
+        e_lo[g[up]] = err[up, col[up]]
+        lo[g[up]] = best[up]
+        bad = np.where((err > tol) & (probes > lo[g][:, None]), probes, big)
+        col = np.argmin(bad, axis=1)
+        first_bad = bad[np.arange(g.size), col]
+        down = first_bad < hg
+        e_hi[g[down]] = err[down, col[down]]
+        hi[g[down]] = first_bad[down]
+    return lo
+
+
+def _predicted_reach(len_lo: np.ndarray, len_hi: np.ndarray, e_lo: np.ndarray, e_hi: np.ndarray,
+                     tol: float) -> np.ndarray:
+    """Where E = tol, as a segment length, from the lengths and errors measured at the
+    bracket ends (NaN where not measured): log-linear between both, the 4th-power law
+    from one; a doubling when the error measured is 0."""
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        lo_len, hi_len = np.maximum(len_lo, 1.0), np.maximum(len_hi, 1.0)
+        frac = (np.log(tol) - np.log(e_lo)) / (np.log(e_hi) - np.log(e_lo))
+        both = np.exp(np.log(lo_len) + np.clip(frac, 0.0, 1.0) * (np.log(hi_len) - np.log(lo_len)))
+        from_lo = np.where(e_lo > 0, lo_len * (tol / e_lo) ** 0.25, 2.0 * lo_len)
+        from_hi = hi_len * (tol / e_hi) ** 0.25
+        middle = 0.5 * (lo_len + hi_len)
+        one = np.where(np.isfinite(e_lo), from_lo, np.where(np.isfinite(from_hi), from_hi, middle))
+        out = np.where(np.isfinite(both) & (e_hi > e_lo) & (e_lo > 0), both, one)
+    return np.where(np.isfinite(out), out, middle)
 
 
 def _merge(prob: _Problem, keys: np.ndarray, tol: float, fixed: np.ndarray) -> np.ndarray:
@@ -531,7 +769,9 @@ def fit_keys(
     eps = 1e-9 * max(1.0, abs(t0), abs(t1))
     near = np.clip(np.searchsorted(cand, uniform), 1, cand.size - 1)
     dist = np.minimum(np.abs(uniform - cand[near - 1]), np.abs(cand[near] - uniform))
-    grid = np.union1d(cand, uniform[dist > eps])
+    uniform_at = np.flatnonzero(dist > eps)
+    uniform_kept = uniform[uniform_at]
+    grid = np.union1d(cand, uniform_kept)
     cand_grid = np.searchsorted(grid, cand)
 
     exact = _as_channels(value_fn(grid), grid.size, "value_fn")
@@ -546,9 +786,12 @@ def fit_keys(
         if left.shape[1] != slopes.shape[1]:
             raise ValueError(f"left_slope_fn gives {left.shape[1]} channels but value_fn gives {slopes.shape[1]}")
         slopes_left[fixed] = left
-    prob = _Problem(grid, exact, cand_grid, slopes, slopes_left, error_fn, float32)
+    error = _as_sample_error(error_fn)
+    ref = np.asarray(error.reference(np.ascontiguousarray(exact.T)), dtype=float)
+    if ref.ndim != 2 or ref.shape[1] != grid.size:
+        raise ValueError(f"error_fn's reference must be (k, {grid.size}) for the check grid; got {ref.shape}")
     if margin is None:
-        room = _float32_room(exact, error_fn) if float32 else np.zeros(grid.size)
+        room = _float32_room(exact, error, ref) if float32 else np.zeros(grid.size)
     else:
         room = np.full(grid.size, float(margin))
     worst_room = float(room.max())
@@ -558,63 +801,102 @@ def fit_keys(
             f"tol = {tol:g} is not above the float32 floor {worst_room:.3g} at frame {grid[i]:g}, where values are "
             f"{np.abs(exact[i]).max():.3g} in size: F-curves cannot hold them closer; raise tol (or give margin)"
         )
-    prob.room = room
+    prob = _Problem(grid, ref, cand_grid, exact[cand_grid], slopes, slopes_left, error, float32, room)
+    # the search checks a sub-grid (the candidates and every step-th uniform sample), with the error's
+    # cheaper form if it has one; the result is checked on the full grid with the error itself
+    step = max(1, samples_per_frame // _SEARCH_SPF)
+    search = np.zeros(grid.size, bool)
+    search[np.searchsorted(grid, uniform_kept[uniform_at % step == 0])] = True
+    search[cand_grid] = True
+    if error.search is not None:
+        sub = prob.subset(search, error.search, np.asarray(error.search.reference(exact[search].T), dtype=float))
+    else:
+        sub = prob if search.all() else prob.subset(search)
     # keys are candidates, so never more keys than candidates: two next to each other may be keys
     # (a key at 2 after an off-frame one at 1.5)
     min_spacing = min(min_spacing, float(np.diff(cand).min()))
-    keys, seg_err = _solve(prob, fixed, tol, min_spacing)
-
-
-    max_error = float(prob.segment_errors(keys[:-1], keys[1:], room=False).max())
+    keys, seg_err, seg_bare = _solve(prob, sub, fixed, tol, min_spacing)
     left_out = None if prob.cand_sl is prob.cand_s else prob.cand_sl[keys]
-    return FittedKeys(prob.cand_t[keys], prob.cand_v[keys], prob.cand_s[keys], max_error, tol, float32, left_out,
-                      worst_room, float(seg_err.max()))
+    return FittedKeys(prob.cand_t[keys], prob.cand_v[keys], prob.cand_s[keys], float(seg_bare.max()), tol, float32,
+                      left_out, worst_room, float(seg_err.max()))
 
 
-def _float32_room(exact: np.ndarray, error_fn: ErrorFn) -> np.ndarray:
+def _float32_room(exact: np.ndarray, error: SampleError, ref: np.ndarray) -> np.ndarray:
     """Per check sample (N,), what Blender's float32 arithmetic may add to the error of
-    float32 keys: the error ``error_fn`` gives for a change of _BLENDER_ULPS float32
-    steps of the sample's largest value in every channel (two sign patterns)."""
+    float32 keys: the error ``error`` gives for a change of _BLENDER_ULPS float32 steps
+    of the sample's largest value in every channel (two sign patterns); ``ref`` is the
+    error's reference of ``exact`` (N, c)."""
     step = _BLENDER_ULPS * float(np.finfo(np.float32).eps) * np.abs(exact).max(axis=1, keepdims=True)
     c = exact.shape[1]
     room = np.zeros(exact.shape[0])
     for pattern in (np.ones(c), (-1.0) ** np.arange(c)):
-        err = np.asarray(error_fn(exact + step * pattern, exact), dtype=float)
+        err = np.asarray(error.against(np.ascontiguousarray((exact + step * pattern).T), ref), dtype=float)
         if err.shape != room.shape:
             raise ValueError(f"error_fn must return one error per sample, shape {room.shape}; got {err.shape}")
         room = np.maximum(room, np.where(np.isfinite(err), err, np.inf))
     return room
 
 
-def _solve(prob: _Problem, fixed: np.ndarray, tol: float, min_spacing: float) -> tuple[np.ndarray, np.ndarray]:
-    """Key candidate indices and the error of each segment between them."""
+def _solve(prob: _Problem, sub: _Problem, fixed: np.ndarray, tol: float,
+           min_spacing: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Key candidate indices, and the error of each segment between them with and
+    without the room for float32 arithmetic (on the full check grid of ``prob``);
+    ``sub``: the search's problem (a sub-grid, a cheaper error)."""
     n = prob.cand_t.size
     ends = np.concatenate([[0], fixed, [n - 1]])
     # 1. a first partition, measured at the candidate times only (cheap): local key spacing
-    coarse = _Problem(prob.cand_t, prob.cand_v, np.arange(n), prob.cand_s, prob.cand_sl, prob.error_fn, prob.float32)
-    coarse.room = None if prob.room is None else prob.room[prob.cand_grid]
-    keys = _refine(coarse, ends, tol, min_spacing)
-    # 2. greedy furthest reach on the full check grid, all blocks of keys at once
+    at_cand = np.zeros(sub.grid.size, bool)
+    at_cand[sub.cand_grid] = True
+    keys = _refine(sub.subset(at_cand), ends, tol, min_spacing)
+    # 2. greedy furthest reach, all blocks of keys at once, checked by the search's problem
     bounds = _with_fixed(np.arange(0, keys.size, _BLOCK), keys, ends)
-    starts = keys[bounds]
-    keys = _sweep(prob, keys, tol, min_spacing, bounds, np.ones(bounds.size - 1, bool))
-    # again in windows across the block ends, where the first sweep had to stop
-    inner = np.searchsorted(keys, np.setdiff1d(starts, ends))
-    if inner.size:
-        w = _WINDOW
-        cuts = np.stack([inner - w, inner + w], 1).ravel()
-        bounds = _with_fixed(cuts, keys, ends)
-        # a block is redone when it starts inside some window [p - w, p + w)
-        first = np.searchsorted(inner + w, bounds[:-1], side="right")
-        window = first < inner.size
-        window[window] = inner[first[window]] - w <= bounds[:-1][window]
-        keys = _sweep(prob, keys, tol, min_spacing, bounds, window)
-    # 3. the check; split what still fails (only when the error is not monotone in the spacing)
-    seg_err = prob.segment_errors(keys[:-1], keys[1:])
-    if (seg_err > tol).any():
-        keys = _merge(prob, _refine(prob, keys, tol, min_spacing), tol, fixed)
-        seg_err = prob.segment_errors(keys[:-1], keys[1:])
-    return keys, seg_err
+    keys = _sweep(sub, keys, tol, min_spacing, bounds, np.ones(bounds.size - 1, bool))
+    # 3. the check on the full grid; where a segment fails there, the greedy again on the full grid
+    seg_err, seg_bare = prob.segment_errors_both(keys[:-1], keys[1:])
+    bad = np.flatnonzero((seg_err > tol) & _splittable(prob.cand_t, keys, min_spacing))
+    if bad.size and sub is not prob:
+        old = keys
+        bounds, redo = _repair_blocks(keys, bad, np.searchsorted(keys, ends))
+        keys = _sweep(prob, keys, tol, min_spacing, bounds, redo)
+        seg_err, seg_bare = _remeasure(prob, old, keys, seg_err, seg_bare)
+        bad = np.flatnonzero((seg_err > tol) & _splittable(prob.cand_t, keys, min_spacing))
+    # 4. split what still fails (only when the error is not monotone in the spacing), then merge there
+    if bad.size:
+        old = keys
+        refined = _refine(prob, keys, tol, min_spacing, seg_err)
+        movable = np.union1d(np.setdiff1d(refined, keys), np.union1d(keys[bad], keys[bad + 1]))
+        keys = _merge(prob, refined, tol, np.union1d(fixed, np.setdiff1d(refined, movable)))
+        seg_err, seg_bare = _remeasure(prob, old, keys, seg_err, seg_bare)
+    return keys, seg_err, seg_bare
+
+
+def _splittable(cand_t: np.ndarray, keys: np.ndarray, min_spacing: float) -> np.ndarray:
+    """For each segment between ``keys``, whether a candidate fits inside at min_spacing from both ends."""
+    eps = 1e-9 * max(1.0, float(np.abs(cand_t).max()))
+    lo = np.searchsorted(cand_t, cand_t[keys[:-1]] + min_spacing - eps, side="left")
+    hi = np.searchsorted(cand_t, cand_t[keys[1:]] - min_spacing + eps, side="right") - 1
+    return lo <= hi
+
+
+def _repair_blocks(keys: np.ndarray, bad: np.ndarray, ends_pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Blocks (bounds, redo) for ``_sweep`` that redo each bad segment and the
+    _REPAIR_SPAN - 1 after it (overlapping ones joined), cut at the fixed keys."""
+    covered = np.zeros(keys.size - 1, bool)
+    covered[np.minimum((bad[:, None] + np.arange(_REPAIR_SPAN)).ravel(), keys.size - 2)] = True
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], covered.astype(np.int8), [0]])))
+    bounds = np.unique(np.concatenate([[0, keys.size - 1], edges, ends_pos]))
+    return bounds, covered[bounds[:-1]]
+
+
+def _remeasure(prob: _Problem, old: np.ndarray, keys: np.ndarray, err: np.ndarray,
+               bare: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Segment errors (with room, without) for ``keys``, kept from ``old`` where a segment is unchanged."""
+    pos = np.minimum(np.searchsorted(old, keys[:-1]), old.size - 2)
+    same = (old[pos] == keys[:-1]) & (old[pos + 1] == keys[1:])
+    new_err, new_bare = err[pos], bare[pos]
+    fresh = np.flatnonzero(~same)
+    new_err[fresh], new_bare[fresh] = prob.segment_errors_both(keys[fresh], keys[fresh + 1])
+    return new_err, new_bare
 
 
 def _frames_inside(frames, t0: float, t1: float, name: str, strict: bool) -> np.ndarray:

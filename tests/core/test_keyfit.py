@@ -86,10 +86,10 @@ def test_circle_constant_speed_key_count_from_closed_form():
     assert fk.max_error <= tol
     fewest_possible = int(np.ceil(1000 / h_star)) + 1
     uniform_integer = int(np.ceil(1000 / np.floor(h_star))) + 1
-    # a key every floor(h_star) frames is the optimum here; blocks of 64 keys are fitted
-    # side by side, and where greedy paths never meet (a uniform motion) each block end
-    # may cost one key
-    assert fewest_possible <= len(fk) <= uniform_integer + len(fk) // 64
+    # a key every floor(h_star) frames is the optimum here; blocks of keys are fitted side
+    # by side, and where greedy paths never meet (a uniform motion) each block end may cost
+    # one key: at most 2 % more than the optimum
+    assert fewest_possible <= len(fk) <= 1.02 * uniform_integer
     assert np.diff(fk.times).max() <= h_star + 1e-9
 
 
