@@ -2,7 +2,13 @@
 at the default tolerances (0.1 mm at metre scale, 0.01 degree).
 
 Baselines (same run): evaluating the exact motion at the check grid (8 samples per
-frame) and its slopes at every frame, which any fit has to do at least once.
+frame) and its slopes at every frame, which any fit has to do at least once: the floor
+of a fit. The operator rows compare ``bake_along_curve`` with Sparse keys against the
+same bake with a key every frame (both with Follow Path orientation).
+
+The machine is noisy: each fit and its baseline are timed side by side in ROUNDS rounds
+in this one process; a row's time is its best round, and ``best_round_ratio`` the best
+ratio of one round (the fit over its baseline, timed back to back).
 """
 
 from __future__ import annotations
@@ -28,6 +34,7 @@ from addon.core.speed_profiles import ConstantSpeed, EaseInOut
 from .timing import Row, best_time
 
 FPS = 24.0
+ROUNDS = 5  # rounds of (baseline, fit) timed back to back
 
 
 def path_motion(curve, f0: float, f1: float, ease: float = 0.0):
@@ -88,6 +95,23 @@ def _euler_fns(curve, order: str):
     return value, slope
 
 
+def _paired(fit, base, rounds: int = ROUNDS) -> tuple[float, float, float]:
+    """Best times of ``fit`` and ``base`` over rounds that time both back to back, and
+    the best ratio fit / base of one round."""
+    t_fit, t_base, ratio = float("inf"), float("inf"), float("inf")
+    for _ in range(rounds):
+        b = best_time(base, 1)
+        f = best_time(fit, 1)
+        t_fit, t_base, ratio = min(t_fit, f), min(t_base, b), min(ratio, f / b)
+    return t_fit, t_base, ratio
+
+
+def _fit_rows(sec: str, base_name: str, fit_name: str, fit, base, extra: dict) -> list[Row]:
+    t_fit, t_base, ratio = _paired(fit, base)
+    return [Row(sec, base_name, t_base, extra={"floor": "the exact motion on the check grid"}),
+            Row(sec, fit_name, t_fit, base_name, extra={**extra, "best_round_ratio": ratio})]
+
+
 def _ten_thousand() -> list[Row]:
     f0, f1 = 0.0, 10_000.0
     grid = check_grid(f0, f1, 8)
@@ -99,31 +123,29 @@ def _ten_thousand() -> list[Row]:
     rng = np.random.default_rng(11)
     pts = np.cumsum(rng.normal(scale=[10.0, 10.0, 2.0], size=(40, 3)), axis=0)
     value, slope, _ = path_motion(NURBS(pts, 3, uniform_knots(40, 3, clamped=True)), f0, f1, ease=240.0)
-    base = "location: exact motion at the check grid (baseline)"
-    rows.append(Row(sec, base, best_time(lambda: (value(grid), slope(frames)), 3)))
     fk = fit_keys(f0, f1, value, slope, DEFAULT_LOCATION_TOL)
-    rows.append(Row(sec, "location: fit_keys (c=3, 1e-4 units)",
-                    best_time(lambda: fit_keys(f0, f1, value, slope, DEFAULT_LOCATION_TOL), 3), base,
-                    extra=_counts(fk, f0, f1)))
+    rows += _fit_rows(sec, "location: exact motion at the check grid (baseline)",
+                      "location: fit_keys (c=3, 1e-4 units)",
+                      lambda: fit_keys(f0, f1, value, slope, DEFAULT_LOCATION_TOL),
+                      lambda: (value(grid), slope(frames)), _counts(fk, f0, f1))
 
     # rotation: spherical Catmull-Rom through 41 keys (35 to 70 degrees apart), 250 frames apart
     curve = rotation_curve("catmull_rom", np.linspace(f0, f1, 41), _random_quats(41, 4))
     rv, rs = _rotation_fns(curve)
-    base = "rotation: exact motion at the check grid (baseline)"
-    rows.append(Row(sec, base, best_time(lambda: (rv(grid), rs(frames)), 3)))
     fq = fit_keys(f0, f1, rv, rs, DEFAULT_ROTATION_TOL, error_fn=quaternion_angle_error)
-    rows.append(Row(sec, "rotation: fit_keys quaternion (c=4, 0.01 deg)",
-                    best_time(lambda: fit_keys(f0, f1, rv, rs, DEFAULT_ROTATION_TOL,
-                                               error_fn=quaternion_angle_error), 3), base,
-                    extra={**_counts(fq, f0, f1), "max_error_deg": np.degrees(fq.max_error)}))
+    rows += _fit_rows(sec, "rotation: exact motion at the check grid (baseline)",
+                      "rotation: fit_keys quaternion (c=4, 0.01 deg)",
+                      lambda: fit_keys(f0, f1, rv, rs, DEFAULT_ROTATION_TOL, error_fn=quaternion_angle_error),
+                      lambda: (rv(grid), rs(frames)),
+                      {**_counts(fq, f0, f1), "max_error_deg": np.degrees(fq.max_error)})
     ev, es = _euler_fns(curve, "XYZ")
     err = euler_angle_error("XYZ")
-    base_e = "rotation: exact Euler XYZ at the check grid (baseline)"
-    rows.append(Row(sec, base_e, best_time(lambda: (ev(grid), es(frames)), 3)))
     fe = fit_keys(f0, f1, ev, es, DEFAULT_ROTATION_TOL, error_fn=err)
-    rows.append(Row(sec, "rotation: fit_keys Euler XYZ (c=3, 0.01 deg)",
-                    best_time(lambda: fit_keys(f0, f1, ev, es, DEFAULT_ROTATION_TOL, error_fn=err), 3), base_e,
-                    extra={**_counts(fe, f0, f1), "max_error_deg": np.degrees(fe.max_error)}))
+    rows += _fit_rows(sec, "rotation: exact Euler XYZ at the check grid (baseline)",
+                      "rotation: fit_keys Euler XYZ (c=3, 0.01 deg)",
+                      lambda: fit_keys(f0, f1, ev, es, DEFAULT_ROTATION_TOL, error_fn=err),
+                      lambda: (ev(grid), es(frames)),
+                      {**_counts(fe, f0, f1), "max_error_deg": np.degrees(fe.max_error)})
     return rows
 
 
@@ -172,5 +194,44 @@ def _demo_rows() -> list[Row]:
     return rows
 
 
+def _operator_rows() -> list[Row]:
+    """``bake_along_curve`` over 10,000 frames with Follow Path orientation: Sparse keys
+    against a key every frame (the bench_bake road, an Empty)."""
+    try:
+        import bpy
+    except ImportError:
+        return []
+    import addon
+    from addon.blender import cli, ops_bake, properties
+
+    from .bench_bake import FRAMES, _scene
+
+    addon.register()
+    try:
+        scene, road = _scene(bpy)
+        mover = bpy.data.objects.new("Mover", None)
+        scene.collection.objects.link(mover)
+        every = cli.defaults(properties.bake_props())
+        every.orientation = "FOLLOW"
+        sparse = cli.defaults(properties.bake_props())
+        sparse.orientation, sparse.key_mode = "FOLLOW", "SPARSE"
+        ctx = bpy.context
+
+        def bake(opts):
+            return lambda: ops_bake.run_bake(ctx, scene, [mover], road, opts)
+
+        t_sparse, t_every, ratio = _paired(bake(sparse), bake(every), rounds=3)
+        plan = ops_bake.plan_bake(ctx, scene, [mover], road, sparse)
+        keys = {k.data_path: k.frames.size for k in plan.keys[mover]}
+    finally:
+        addon.unregister()
+    sec = "keyfit operator 10k frames"
+    base = "bake_along_curve Follow Path, every frame (baseline)"
+    return [Row(sec, base, t_every, extra={"frames": FRAMES + 1, "floor": "the every-frame bake"}),
+            Row(sec, "bake_along_curve Follow Path, Sparse", t_sparse, base,
+                extra={"location_keys": keys.get("location"), "rotation_keys": keys.get("rotation_euler"),
+                       "best_round_ratio": ratio})]
+
+
 def run() -> list[Row]:
-    return _ten_thousand() + _demo_rows()
+    return _ten_thousand() + _operator_rows() + _demo_rows()

@@ -130,7 +130,7 @@ def _dense_keys(target, world: np.ndarray, rot, frames: np.ndarray) -> list[Chan
 
 def _sparse_keys(target, motion: PathMotion, opts) -> tuple[list[ChannelKeys], list[str]]:
     """Sparse location (and rotation) keys within the tolerances (a static map only)."""
-    from ..core.keyfit import euler_angle_error, quaternion_angle_error
+    from ..core.keyfit import distance_error, euler_angle_error, linear_distance_error, quaternion_angle_error
 
     ob, parents = target.ob, target.maps
     lin = parents[0, :3, :3]
@@ -144,8 +144,8 @@ def _sparse_keys(target, motion: PathMotion, opts) -> tuple[list[ChannelKeys], l
     def loc_slopes(t):
         return np.linalg.solve(lin, motion.velocity(t).T).T
 
-    def world_error(fitted, exact):
-        return np.linalg.norm((fitted - exact) @ lin.T, axis=-1)
+    # distance in world units through the parent's linear map (prepared once on the check grid)
+    world_error = distance_error if np.array_equal(lin, np.eye(3)) else linear_distance_error(lin)
 
     fit, more = fit_sparse(f0, f1, loc_values, loc_slopes, opts.tolerance_location, world_error, what="location")
     at = target.action_frames(fit.times)
@@ -173,12 +173,13 @@ def _sparse_keys(target, motion: PathMotion, opts) -> tuple[list[ChannelKeys], l
             side = np.where(t - h < f0, 1.0, np.where(t + h > f1, -1.0, 0.0))[:, None]
             a = np.where(side[:, 0] == 0, t - h, t)
             b = np.where(side[:, 0] == 0, t + h, t + side[:, 0] * h)
-            c = t + side[:, 0] * 2 * h
-            v = rot_values(np.concatenate([a, b, c]))
-            va, vb, vc = v[: t.size], v[t.size: 2 * t.size], v[2 * t.size:]
-            central = (vb - va) / (2 * h)
-            one_sided = side * (-3 * va + 4 * vb - vc) / (2 * h)
-            return np.where(side == 0, central, one_sided)
+            ends = np.flatnonzero(side[:, 0] != 0)  # the third point only where one-sided
+            v = rot_values(np.concatenate([a, b, t[ends] + side[ends, 0] * 2 * h]))
+            va, vb = v[: t.size], v[t.size: 2 * t.size]
+            out = (vb - va) / (2 * h)
+            vc = v[2 * t.size:]
+            out[ends] = side[ends] * (-3 * va[ends] + 4 * vb[ends] - vc) / (2 * h)
+            return out
 
         err = quaternion_angle_error if channel != "rotation_euler" else euler_angle_error(ob.rotation_mode)
         rfit, more = fit_sparse(f0, f1, rot_values, rot_slopes, opts.tolerance_rotation, err, what="rotation",

@@ -272,6 +272,37 @@ def test_float32_floor_at_large_frames(scene):
     assert abs(blender - fk.max_error) <= 0.05 * DEFAULT_LOCATION_TOL  # the model is what Blender shows
 
 
+def test_error_peak_between_search_samples(scene):
+    """The fitter chooses keys on a sub-grid (whole and half frames) and checks them on
+    the full check grid: a bump 0.05 frames wide and 5 tol high at frame 100.375 (on the
+    check grid only) must be measured there. Blender's F-curves at 8 samples per frame
+    show it, and stay within what the fit reports; a fit that skipped the full check
+    would report tol and be caught."""
+    value0, slope0, joints = path_motion(nurbs_path())
+    at, width, height = 100.375, 0.05, 5 * DEFAULT_LOCATION_TOL
+    up = np.array([0.0, 0.0, 1.0])
+
+    def value(t):
+        return value0(t) + height * np.exp(-0.5 * ((t - at) / width) ** 2)[:, None] * up
+
+    def slope(t):
+        g = np.exp(-0.5 * ((t - at) / width) ** 2)
+        return slope0(t) - height * (g * (t - at) / width**2)[:, None] * up
+
+    fk = fit_keys(F0, F1, value, slope, DEFAULT_LOCATION_TOL, breaks=joints)
+    ob = bpy.data.objects.new("Mover", None)
+    scene.collection.objects.link(ob)
+    t = check_grid()
+    blender = np.linalg.norm(evaluate(write_keys(ob, "location", fk), t) - value(t), axis=1)
+    worst = float(t[np.argmax(blender)])
+    print(f"bump at {at}: {len(fk)} keys, fit {fk.max_error:.3g}, fcurve.evaluate {blender.max():.3g} at {worst}")
+    assert worst == at and blender.max() > 4 * DEFAULT_LOCATION_TOL  # Blender shows the bump
+    assert not fk.within_tolerance
+    assert blender.max() <= bound(fk, DEFAULT_LOCATION_TOL)
+    assert {100.0, 101.0} <= set(fk.times)  # keys on the frames around it
+    assert len(fk) * 4 <= F1 - F0 + 1  # sparse elsewhere
+
+
 # ----------------------------------------------------------------- rotation
 @pytest.mark.parametrize("method", list(rotation_curves()))
 def test_quaternion_rotation_every_method(scene, method):

@@ -18,6 +18,7 @@ from addon.core.keyfit import (
     euler_angle_error,
     euler_rates,
     fit_keys,
+    linear_distance_error,
     quaternion_angle_error,
 )
 
@@ -462,3 +463,57 @@ def test_tight_turns_next_to_breaks_stay_on_whole_frames():
     assert len(fk) <= 250 + joints.size
     assert not fk.within_tolerance
     assert abs(hermite_max_error(fk, v, 1, 250) - fk.max_error) <= 0.02 * fk.max_error
+
+
+# ----------------------------------------------------------------- what the faster search must not skip
+def bump(value_fn, slope_fn, at, width, height, direction):
+    """A Gaussian bump (``width`` frames, ``height`` high along ``direction``) added at frame ``at``."""
+    direction = np.asarray(direction, dtype=float)
+
+    def value(t):
+        return value_fn(t) + height * np.exp(-0.5 * ((t - at) / width) ** 2)[:, None] * direction
+
+    def slope(t):
+        g = np.exp(-0.5 * ((t - at) / width) ** 2)
+        return slope_fn(t) - height * (g * (t - at) / width**2)[:, None] * direction
+
+    return value, slope
+
+
+def test_an_error_peak_between_the_search_samples_is_measured():
+    """Keys are chosen on a sub-grid of the check grid (whole and half frames); a bump
+    0.05 frames wide at frame 100.375, a check sample only the full grid has, must still
+    be measured: its segment fails, the fit says so (max_error = the bump, as scipy's
+    Hermite through the keys measures it on the full grid) and keys sit on the frames
+    around it."""
+    v, s = bump(*circle(), at=100.375, width=0.05, height=5e-4, direction=[0.0, 0.0, 1.0])
+    fk = fit_keys(0, 240, v, s, 1e-4, float32=False)
+    assert not fk.within_tolerance
+    truth = hermite_max_error(fk, v, 0, 240)
+    assert truth > 4.9e-4  # the bump itself: the keys cannot follow it between frames
+    assert abs(fk.max_error - truth) <= 1e-9
+    assert {100.0, 101.0} <= set(fk.times)
+    # elsewhere the keys stay as sparse as without the bump
+    plain = fit_keys(0, 240, *circle(), 1e-4, float32=False)
+    assert len(fk) <= len(plain) + 2
+
+
+def test_linear_distance_error_is_the_mapped_distance():
+    m = RNG.normal(size=(3, 3))
+    a, b = RNG.normal(size=(2, 40, 3))
+    assert np.allclose(linear_distance_error(m)(a, b), np.linalg.norm((a - b) @ m.T, axis=1), rtol=1e-12)
+
+
+@pytest.mark.parametrize("order", EULER_ORDERS)
+def test_euler_search_error_agrees_to_first_order(order):
+    """The Euler error's cheaper form (used only to choose keys) against scipy's angle:
+    relative difference of the order of the angle changes themselves."""
+    e = RNG.uniform(-3, 3, (400, 3))
+    d = RNG.normal(size=(400, 3)) * np.logspace(-6, -3, 400)[:, None]
+    seq = [("XYZ".index(ax)) for ax in order]
+    ref = (Rotation.from_euler(order.lower(), e[:, seq]).inv() * Rotation.from_euler(order.lower(), (e + d)[:, seq])
+           ).magnitude()
+    got = euler_angle_error(order).search(e + d, e)
+    cos_mid = np.abs(np.cos(e[:, "XYZ".index(order[1])]))
+    keep = cos_mid > 0.1  # away from gimbal lock
+    assert np.all(np.abs(got[keep] / ref[keep] - 1) <= 20 * np.linalg.norm(d[keep], axis=1) / cos_mid[keep])
