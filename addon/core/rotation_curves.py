@@ -252,6 +252,21 @@ def _arc_values(table: tuple, seg: np.ndarray, u: np.ndarray) -> list[np.ndarray
     return [c * start[k][seg] + s * side[k][seg] for k in range(4)]
 
 
+def _slerp_rows(a: np.ndarray, b: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """a (a^-1 b)^u for unit quaternions a, b (..., 4, n) stored component-major, u (n,),
+    without taking the short way (as ``jslerp(shortest=False)``): (sin((1 - u) phi) a +
+    sin(u phi) b) / sin(phi), phi = 2 atan2(|a - b|, |a + b|) in [0, pi] (precise at every
+    angle); (1 - u) a + u b where sin(phi) < 1e-12."""
+    d, p = a - b, a + b
+    phi = 2.0 * np.arctan2(np.sqrt(np.einsum("...kn,...kn->...n", d, d)), np.sqrt(np.einsum("...kn,...kn->...n", p, p)))
+    sin_phi = np.sin(phi)
+    tiny = sin_phi < 1e-12
+    inv = 1.0 / np.where(tiny, 1.0, sin_phi)
+    w1 = np.where(tiny, 1.0 - u, np.sin((1.0 - u) * phi) * inv)
+    w2 = np.where(tiny, u, np.sin(u * phi) * inv)
+    return w1[..., None, :] * a + w2[..., None, :] * b
+
+
 class SphericalCatmullRom(RotationCurve):
     """Catmull-Rom on the sphere through keys (n >= 2) at non-uniform times, C1.
 
@@ -290,6 +305,28 @@ class SphericalCatmullRom(RotationCurve):
         ctrl = make_continuous(ctrl, axis=1)
         self.control_rotations = ctrl
         self._steps = log_vector(multiply(conjugate(ctrl[:, :-1]), ctrl[:, 1:]))  # (m, 3, 3)
+        # value path: the three first-level slerps c_r exp(u step_r) = cos(u theta) c_r + sin(u theta) side_r,
+        # component-major (3, 4, m) so that each step below is one array operation for all three
+        theta = np.linalg.norm(self._steps, axis=-1)  # (m, 3)
+        axis = self._steps / np.where(theta > 0, theta, 1.0)[..., None]
+        side_r = multiply(ctrl[:, :3], np.concatenate([np.zeros(axis.shape[:-1] + (1,)), axis], axis=-1))
+        self._fast = (np.ascontiguousarray(theta.T), np.ascontiguousarray(ctrl[:, :3].transpose(1, 2, 0)),
+                      np.ascontiguousarray(side_r.transpose(1, 2, 0)))
+
+    def __call__(self, t, side: str = "right") -> np.ndarray:
+        """Unit quaternions t.shape + (4,) at times t (de Casteljau of sine-form slerps, one pass;
+        the same rotations as the jets to rounding)."""
+        seg, t = self._locate(t, side)
+        shape = np.shape(t)
+        seg, t = seg.reshape(-1), t.reshape(-1)
+        u = (t - self._breaks[seg]) / np.diff(self._breaks)[seg]
+        theta, start, side_r = self._fast
+        a = theta[:, seg] * u  # (3, n)
+        level = np.cos(a)[:, None] * start[:, :, seg] + np.sin(a)[:, None] * side_r[:, :, seg]  # (3, 4, n)
+        while level.shape[0] > 1:
+            level = _slerp_rows(level[:-1], level[1:], u)
+        q = level[0]
+        return (q / np.sqrt(np.einsum("kn,kn->n", q, q))).T.reshape(shape + (4,))
 
     def _jets(self, t, order, side):
         seg, t = self._locate(t, side)
