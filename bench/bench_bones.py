@@ -3,9 +3,14 @@
 bones (Visual Keying, pose only, a key every frame) in the same run.
 
 - ``nla.bake``: the baseline (it samples what Blender plays: one ``frame_set`` a frame);
-- ``smooth_rotation``: the operator on the same selection, a key every frame; its
-  time split: reading and computing (``_plan`` for every bone) and writing
-  (``write_channels``).
+- ``smooth_rotation``: the operator on the same selection, a key every frame;
+- its time split, the operator's own steps over every bone: checks (``check_target``),
+  reading the keys (``FCurveIndex``, ``read_rotation_keys``), computing the keys
+  (``compute_keys``) and writing them (``write_planned``: one ``write_channels`` call for
+  the armature, with its validation; ``validate_s`` is that validation alone).
+
+Each figure is the best of several runs, each on a freshly built rig (wall time; the CPU
+time of the same runs is given as ``cpu_s``, steadier on a shared machine).
 
 Needs the bpy module.
 """
@@ -63,39 +68,98 @@ def _rig(bpy):
     return scene, arm
 
 
+NLA_RUNS = 3  # nla.bake takes seconds a run
+OUR_RUNS = 5
+
+
+def _best_of(runs: int, setup, fn) -> tuple[float, float, object]:
+    """(best wall s, best CPU s, last result) of ``fn(*setup())`` over ``runs`` runs, each
+    after a fresh ``setup()`` (not timed)."""
+    wall = cpu = float("inf")
+    out = None
+    for _ in range(runs):
+        args = setup()
+        w, c = time.perf_counter(), time.process_time()
+        out = fn(*args)
+        wall, cpu = min(wall, time.perf_counter() - w), min(cpu, time.process_time() - c)
+    return wall, cpu, out
+
+
+OPTS = type("Opts", (), {"method": "CATMULL_ROM", "constant_angular_speed": False, "shortest_turns": False,
+                         "key_mode": "EVERY", "key_step": 1, "new_action": False, "tolerance_rotation": 1e-3})()
+
+
+class _Clock:
+    """Wall and CPU seconds of the steps of one run, summed by step name."""
+
+    def __init__(self):
+        self.seconds: dict[str, tuple[float, float]] = {}
+
+    def __call__(self, name: str, fn, *args):
+        w, c = time.perf_counter(), time.process_time()
+        out = fn(*args)
+        w, c = time.perf_counter() - w, time.process_time() - c
+        old = self.seconds.get(name, (0.0, 0.0))
+        self.seconds[name] = (old[0] + w, old[1] + c)
+        return out
+
+
+def _split_once(bpy) -> dict[str, tuple[float, float]]:
+    """(wall, CPU) seconds of each step of the operator's pipeline on a fresh rig."""
+    from addon.blender import ops_rotation as R
+    from addon.blender.bones import selected_bones
+    from addon.blender.write import validate
+
+    _scene, arm = _rig(bpy)
+    bones = selected_bones(bpy.context)
+    clock = _Clock()
+    index = clock("read", R.FCurveIndex, arm)
+    clock("checks", lambda: [R.check_target(arm, pb, OPTS, index) for pb in bones])
+    rks = clock("read", lambda: [R.read_rotation_keys(arm, pb, OPTS, index) for pb in bones])
+    plans = clock("compute", lambda: [(pb, *R.compute_keys(arm, pb, OPTS, rk, index)) for pb, rk in zip(bones, rks)])
+    keys = [k for _pb, ks, _r, _n in plans for k in ks]
+    clock("validate", validate, arm, keys, plans[0][2])
+    clock("write", R.write_planned, plans)
+    return clock.seconds
+
+
+def _split(bpy) -> dict[str, tuple[float, float]]:
+    """Best (wall, CPU) seconds of each step over OUR_RUNS runs."""
+    runs = [_split_once(bpy) for _ in range(OUR_RUNS)]
+    return {k: (min(r[k][0] for r in runs), min(r[k][1] for r in runs)) for k in runs[0]}
+
+
 def run() -> list[Row]:
     import bpy
 
-    from addon.blender import ops_rotation
+    from addon.blender import anim
     from addon.blender.bones import selected_bones
-    from addon.blender.write import write_channels
 
-    scene, arm = _rig(bpy)
-    start = time.perf_counter()
-    bpy.ops.nla.bake(frame_start=1, frame_end=FRAMES, only_selected=True, visual_keying=True,
-                     bake_types={"POSE"}, use_current_action=False)
-    nla = time.perf_counter() - start
+    def fresh():
+        _rig(bpy)
+        assert len(selected_bones(bpy.context)) == BONES
+        return ()
 
-    scene, arm = _rig(bpy)
-    assert len(selected_bones(bpy.context)) == BONES
-    start = time.perf_counter()
-    assert bpy.ops.spline_motion.smooth_rotation() == {"FINISHED"}
-    ours = time.perf_counter() - start
-
-    scene, arm = _rig(bpy)  # the split, with the operator's own pieces
-    opts = type("Opts", (), {"method": "CATMULL_ROM", "constant_angular_speed": False, "shortest_turns": False,
-                             "key_mode": "EVERY", "key_step": 1, "new_action": False, "tolerance_rotation": 1e-3})()
-    bones = selected_bones(bpy.context)
-    start = time.perf_counter()
-    plans = [ops_rotation._plan(arm, opts, pb) for pb in bones]
-    plan = time.perf_counter() - start
-    start = time.perf_counter()
-    for keys, rng, _note in plans:
-        write_channels(arm, keys, frame_range=rng)
-    write = time.perf_counter() - start
-    keys = sum(k.frames.size for keys, _r, _n in plans for k in keys)
-    return [
-        Row(SECTION, "nla.bake (visual keying, pose)", nla),
-        Row(SECTION, "smooth_rotation (Catmull-Rom)", ours, baseline="nla.bake (visual keying, pose)",
-            extra={"keys": keys, "read+compute_s": round(plan, 4), "write_s": round(write, 4)}),
+    nla, nla_cpu, _ = _best_of(NLA_RUNS, fresh, lambda: bpy.ops.nla.bake(
+        frame_start=1, frame_end=FRAMES, only_selected=True, visual_keying=True, bake_types={"POSE"},
+        use_current_action=False))
+    ours, ours_cpu, result = _best_of(OUR_RUNS, fresh, lambda: bpy.ops.spline_motion.smooth_rotation())
+    assert result == {"FINISHED"}
+    keys = sum(len(fc.keyframe_points) for fc in anim.channels(bpy.context.active_object))
+    split = _split(bpy)
+    base, op = "nla.bake (visual keying, pose)", "smooth_rotation (Catmull-Rom)"
+    rows = [
+        Row(SECTION, base, nla, extra={"cpu_s": round(nla_cpu, 3), "runs": NLA_RUNS}),
+        Row(SECTION, op, ours, baseline=base,
+            extra={"cpu_s": round(ours_cpu, 3), "cpu_ratio": round(ours_cpu / nla_cpu, 4), "runs": OUR_RUNS,
+                   "keys": keys}),
     ]
+    for step, name in (("checks", "  checks (editable, key kinds; per bone)"),
+                       ("read", "  read keys (F-curve index, evaluators)"),
+                       ("compute", "  compute (curves, channel values, keys)"),
+                       ("write", "  write (write_channels, one call)")):
+        extra = {"cpu_s": round(split[step][1], 4)}
+        if step == "write":
+            extra["validate_s"] = round(split["validate"][0], 4)
+        rows.append(Row(SECTION, name, split[step][0], baseline=op, extra=extra))
+    return rows

@@ -16,6 +16,8 @@ when the result moves them.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import bpy
 import numpy as np
 
@@ -31,7 +33,7 @@ from .ops_common import (
     selected_others,
 )
 from .ops_retime import sparse_warning, whole_key_frames
-from .read_keys import COMPONENTS
+from .read_keys import COMPONENTS, needed_components
 from .write import TRANSFORM_GROUP, ChannelKeys, validate, write_channels
 
 FD_STEP = 1e-3  # frames: central differences of Euler / axis-angle slopes for sparse keys
@@ -147,22 +149,72 @@ def _with_turns(owner, path: str, method: str, curve, frames: np.ndarray, evalua
 _ROTATION_KINDS = {"rotation_euler": "Euler", "rotation_quaternion": "quaternion", "rotation_axis_angle": "axis-angle"}
 
 
-def _check_keys_kind(ob, owner, path: str, fpath: str, keep_turns: bool) -> None:
+class FCurveIndex:
+    """The F-curves of one ID by (data path, index), read in one pass over its channels:
+    every bone of an armature then finds its own without a scan over all of them."""
+
+    def __init__(self, ob):
+        from . import anim
+
+        self.channels = anim.channels(ob)
+        self.by_path: dict[str, dict[int, object]] = {}
+        for fc in self.channels or ():
+            self.by_path.setdefault(fc.data_path, {}).setdefault(fc.array_index, fc)  # the first, as find()
+
+    def find(self, data_path: str, index: int):
+        """The F-curve of (data_path, index), or None."""
+        return self.by_path.get(data_path, {}).get(index)
+
+    def keyed(self, data_path: str, size: int) -> list[int]:
+        """Indices of the components of ``data_path`` that have keys (``read_keys.keyed_components``)."""
+        return [i for i in range(size) if (fc := self.find(data_path, i)) is not None and len(fc.keyframe_points)]
+
+
+@dataclass
+class RotationKeys:
+    """The rotation keys of one target, read once.
+
+    path, size, fpath : its rotation channel, components, and F-curve data path
+        (``pose.bones["name"].rotation_*`` for a bone).
+    keep_turns : Euler / axis-angle keys whose played whole turns are kept.
+    evaluators : per component, ``KeyedChannel`` (keyed; evaluated as ``FCurveEvaluator``) or
+        ``StaticChannel``.
+    keyed : the components with keys.
+    frames : (k,) the union of the key frames; values : (k, size) the channel values
+        there (as Blender plays them); quats : (k, 4) the keyed orientations, unit.
+    """
+
+    path: str
+    size: int
+    fpath: str
+    keep_turns: bool
+    evaluators: list
+    keyed: list[int]
+    frames: np.ndarray
+    values: np.ndarray
+    quats: np.ndarray
+
+    @property
+    def span(self) -> tuple[float, float]:
+        """(first, last) key frame."""
+        return float(self.frames[0]), float(self.frames[-1])
+
+
+def _check_keys_kind(ob, owner, path: str, fpath: str, keep_turns: bool, fcurves: FCurveIndex | None = None) -> None:
     """Refuse keys of another rotation mode than that of ``owner`` (the object ``ob`` or one
     of its pose bones; its mode was changed after keying), and stepped (Constant) keys more
     than half a turn apart when turns should be kept (stepped keys play no rotation between
     them, so no turns either). ``fpath``: the F-curve data path of ``path``."""
-    from . import anim
     from .read_keys import CONSTANT
 
-    chans = anim.channels(ob)
-    if chans is None:
+    fcurves = FCurveIndex(ob) if fcurves is None else fcurves
+    if fcurves.channels is None:
         return
     prefix = fpath[: len(fpath) - len(path)]  # 'pose.bones["name"].' for a bone, '' for an object
-    mine = [fc for fc in chans if fc.data_path == fpath]
+    mine = list(fcurves.by_path.get(fpath, {}).values())
     if not mine:
-        other = sorted({_ROTATION_KINDS[fc.data_path[len(prefix):]] for fc in chans
-                        if fc.data_path.startswith(prefix) and fc.data_path[len(prefix):] in _ROTATION_KINDS})
+        other = sorted({_ROTATION_KINDS[p[len(prefix):]] for p in fcurves.by_path
+                        if p.startswith(prefix) and p[len(prefix):] in _ROTATION_KINDS})
         if other:
             raise SplineMotionError(
                 f"{label(owner)} has {' and '.join(other)} rotation keys, but its Rotation Mode was changed to "
@@ -182,50 +234,136 @@ def _check_keys_kind(ob, owner, path: str, fpath: str, keep_turns: bool) -> None
                 "orientations the short way (or make the keys Bezier or Linear)")
 
 
-def _plan(ob, opts, owner=None) -> tuple[list[ChannelKeys], tuple[float, float], str]:
-    """The rotation keys to write for ``owner`` (default ``ob`` itself; or a pose bone
-    of the armature ``ob``, whose channels are F-curves of ``ob``), its keyed range and
-    the report."""
-    from ..core.keyfit import euler_angle_error, quaternion_angle_error
-    from ..core.rotation_curves import ConstantAngularSpeed
-    from .read_keys import channel_evaluators, keyed_components, needed_components, rotation_keys, rotation_path
+def _keeps_turns(owner, opts) -> bool:
+    """Whether the played whole turns of the keys are kept: Euler and axis-angle keys,
+    unless Shortest Turns is on."""
+    return owner.rotation_mode != "QUATERNION" and not getattr(opts, "shortest_turns", False)
 
-    owner = ob if owner is None else owner
-    name = label(owner)
+
+def check_target(ob, owner, opts, fcurves: FCurveIndex) -> None:
+    """Refuse what cannot be smoothed before anything is read: an ID that cannot be keyed,
+    keys of another rotation mode, stepped keys whose turns should be kept, a bone
+    without keys on its rotation channel."""
+    from .read_keys import rotation_path
+
     check_editable(ob, opts.new_action)
     path, size = rotation_path(owner)
-    fpath = owner.path_from_id(path)  # the F-curve data path (pose.bones["name"].rotation_* for a bone)
-    keep_turns = path != "rotation_quaternion" and not getattr(opts, "shortest_turns", False)
-    _check_keys_kind(ob, owner, path, fpath, keep_turns)
-    if is_bone(owner) and not keyed_components(ob, fpath, size):
-        raise SplineMotionError(f"{name} has no keys on {path} (its rotation mode is {owner.rotation_mode}); "
+    fpath = owner.path_from_id(path)
+    _check_keys_kind(ob, owner, path, fpath, _keeps_turns(owner, opts), fcurves)
+    if is_bone(owner) and not fcurves.keyed(fpath, size):
+        raise SplineMotionError(f"{label(owner)} has no keys on {path} (its rotation mode is {owner.rotation_mode}); "
                                 "key it first")
-    evaluators = channel_evaluators(ob, fpath, size)
-    frames, quats = rotation_keys(ob, owner)
-    frames = np.asarray(frames, dtype=float)
-    quats = np.asarray(quats, dtype=float)
+
+
+class KeyedChannel:
+    """A keyed F-curve read for its keys only (``co`` (n, 2) float32 frame, value), with the
+    ``FCurveEvaluator`` protocol: the evaluator (handles, interpolation) is read when values
+    off the keys are asked for. Quaternion keys on shared frames need no more."""
+
+    def __init__(self, fcurve, co: np.ndarray):
+        self.fcurve = fcurve
+        self.co = co
+        self._evaluator = None
+
+    @classmethod
+    def read(cls, fcurve):
+        """The keys of ``fcurve``; a full ``FCurveEvaluator`` where it has modifiers or keys out
+        of time order (which it refuses with its message, or reads)."""
+        from .read_keys import FCurveEvaluator
+
+        kp = fcurve.keyframe_points
+        co = np.empty(2 * len(kp), np.float32)
+        kp.foreach_get("co", co)
+        co = co.reshape(-1, 2)
+        if len(fcurve.modifiers) or not co.shape[0] or (np.diff(co[:, 0]) < 0).any():
+            return FCurveEvaluator(fcurve)
+        return cls(fcurve, co)
+
+    def evaluator(self):
+        """The full ``FCurveEvaluator`` of the F-curve (read once)."""
+        from .read_keys import FCurveEvaluator
+
+        if self._evaluator is None:
+            self._evaluator = FCurveEvaluator(self.fcurve)
+        return self._evaluator
+
+    def __call__(self, frames) -> np.ndarray:
+        return self.evaluator()(frames)
+
+    def derivative(self, frames) -> np.ndarray:
+        return self.evaluator().derivative(frames)
+
+
+def _at_key_frames(evaluator, frames: np.ndarray) -> np.ndarray:
+    """The evaluator's values at ``frames`` (k,); a channel keyed at exactly those frames
+    plays its key values there, which are taken as they are (no evaluation)."""
+    co = evaluator.co
+    if co.shape[0] == frames.size and co.shape[0] and np.array_equal(co[:, 0].astype(float), frames):
+        return co[:, 1].astype(float)
+    return evaluator(frames)
+
+
+def read_rotation_keys(ob, owner, opts, fcurves: FCurveIndex) -> RotationKeys:
+    """The rotation keys of ``owner`` (``ob`` or one of its pose bones), each F-curve read
+    once: the values at the union of the key frames (as ``read_keys.keyed_values``) and the
+    orientations (as ``read_keys.rotation_keys``: quaternion keys normalized, signs kept)."""
+    from .read_keys import StaticChannel, channel_evaluators, rotation_path
+
+    path, size = rotation_path(owner)
+    fpath = owner.path_from_id(path)
+    keyed = fcurves.keyed(fpath, size)
+    if not keyed:
+        channel_evaluators(ob, fpath, size)  # refuses, with its message (no animation, no keys)
+        raise SplineMotionError(f"{label(owner)} has no keys on {path}; key it first")
+    static = np.array(getattr(owner, path), dtype=float).reshape(-1)
+    evaluators = [KeyedChannel.read(fcurves.find(fpath, i)) if i in keyed else StaticChannel(static[i])
+                  for i in range(size)]
+    frames = np.unique(np.concatenate([e.co[:, 0] for e in evaluators])).astype(float)
+    values = np.stack([_at_key_frames(e, frames) for e in evaluators], axis=1)
+    if path == "rotation_quaternion":
+        norm = np.linalg.norm(values, axis=1, keepdims=True)
+        if (norm == 0).any():
+            f = frames[int(np.argmax(norm[:, 0] == 0))]
+            raise SplineMotionError(f"'{owner.name}' has a zero quaternion key at frame {f:g}; it is not a rotation")
+        quats = values / norm
+    else:
+        quats = _playback_quats(owner, path, values)
     if len(frames) < 2:
-        raise SplineMotionError(f"{name} has {len(frames)} rotation key(s); smoothing needs at least two")
-    f0, f1 = float(frames[0]), float(frames[-1])
-    check_frame_span(f0, f1, "the keyed range")
-    keyed = np.stack([e(frames) for e in evaluators], axis=1)  # channel values at the keys
-    curve = rotation_curve(opts.method, frames, quats)
+        raise SplineMotionError(f"{label(owner)} has {len(frames)} rotation key(s); smoothing needs at least two")
+    check_frame_span(float(frames[0]), float(frames[-1]), "the keyed range")
+    return RotationKeys(path, size, fpath, _keeps_turns(owner, opts), evaluators, keyed, frames, values, quats)
+
+
+def _smooth_curve(owner, opts, rk: RotationKeys):
+    """(curve, note): the rotation curve of the method through the keys, with the played
+    turns kept (``_with_turns``) and re-timed to constant angular speed when asked."""
+    from ..core.rotation_curves import ConstantAngularSpeed
+
+    curve = rotation_curve(opts.method, rk.frames, rk.quats)
     turns_note = ""
-    if keep_turns:
-        curve, turns_note = _with_turns(owner, path, opts.method, curve, frames, evaluators, keyed)
+    if rk.keep_turns:
+        curve, turns_note = _with_turns(owner, rk.path, opts.method, curve, rk.frames, rk.evaluators, rk.values)
     if opts.constant_angular_speed:
         try:
             curve = ConstantAngularSpeed(curve)
         except ValueError as err:
-            raise SplineMotionError(f"{name}: {err}") from None
+            raise SplineMotionError(f"{label(owner)}: {err}") from None
+    return curve, turns_note
+
+
+def _channel_values(ob, owner, opts, rk: RotationKeys, curve, turns_note: str, fcurves: FCurveIndex | None = None):
+    """values(t) -> (len(t), size): the channel values of ``curve`` at frames t, continuous
+    from the first key (Euler: through the keyed values at their frames)."""
+    f0, _ = rk.span
     # axis-angle keys that never turn more than the short way are read as orientations only
-    keep_values = keep_turns and (path == "rotation_euler" or bool(turns_note))
-    reference = keyed[0] if keep_values else _first_key_value(ob, f0, owner)
+    keep_values = rk.keep_turns and (rk.path == "rotation_euler" or bool(turns_note))
+    reference = rk.values[0] if keep_values else _first_key_value(ob, f0, owner, fcurves)
     # dense samples for continuity (less than pi / 8 between them), on the curve's own pieces
     dense = _segment_samples(np.asarray(curve.breakpoints, dtype=float),
-                             _samples_per_segment(keyed) if keep_turns else 16).ravel()
+                             _samples_per_segment(rk.values) if rk.keep_turns else 16).ravel()
     # Euler keys: the keyed values themselves (axis-angle: the keyed orientations, by construction)
-    hit_keys = keep_values and path == "rotation_euler" and not opts.constant_angular_speed
+    hit_keys = keep_values and rk.path == "rotation_euler" and not opts.constant_angular_speed
+    frames, keyed = rk.frames, rk.values
 
     def values(t):
         t = np.asarray(t, dtype=float)
@@ -237,74 +375,135 @@ def _plan(ob, opts, owner=None) -> tuple[list[ChannelKeys], tuple[float, float],
             off = np.abs(out[at] - want).max() if at.any() else 0.0
             if off > KEY_MATCH:
                 raise SplineMotionError(
-                    f"the smoothed rotation of {name} cannot keep its keyed Euler values ({np.degrees(off):.3g} "
-                    "degrees off at a key: keys at gimbal lock, or keys that turn about several axes at once); "
-                    "turn on Shortest Turns")
+                    f"the smoothed rotation of {label(owner)} cannot keep its keyed Euler values "
+                    f"({np.degrees(off):.3g} degrees off at a key: keys at gimbal lock, or keys that turn about "
+                    "several axes at once); turn on Shortest Turns")
             out[at] = want
         return out
 
-    if opts.key_mode == "SPARSE":
-        if path == "rotation_axis_angle":
-            raise SplineMotionError(f"sparse rotation keys need {name} in Quaternion or Euler rotation mode "
-                                    "(not Axis Angle); change its mode or key every N frames")
+    return values
 
-        def slopes(t, side=None):
-            """Central differences; at a key frame one-sided (``side`` "left", default
-            "right"): a Slerp turns a corner there."""
-            t = np.asarray(t, dtype=float)
-            at_key = np.isin(t, frames)
-            ahead = at_key & (side != "left") & (t < f1)
-            behind = at_key & ~ahead & (t > f0)
-            lo = np.where(ahead, t, np.maximum(t - FD_STEP, f0))
-            hi = np.where(behind, t, np.minimum(t + FD_STEP, f1))
-            v = values(np.concatenate([lo, hi]))
-            return (v[t.size:] - v[: t.size]) / (hi - lo)[:, None]
 
-        err = quaternion_angle_error if path == "rotation_quaternion" else euler_angle_error(owner.rotation_mode)
-        # keys may sit at the original key frames too
-        cand = np.unique(np.concatenate([np.arange(np.ceil(f0), np.floor(f1) + 1), frames]))
-        # the key frames are always keys (on or off whole frames), with one-sided slopes there
-        fit, more = fit_sparse(f0, f1, values, slopes, opts.tolerance_rotation, err, candidates=cand,
-                               what="rotation", required=frames, left_slopes=lambda t: slopes(t, "left"),
-                               degrees=True)
-        warned = sparse_warning(opts, owner, fit, "rotation", np.degrees(fit.max_error), "degrees")
-        times, vals, slope, slope_in = fit.times, fit.values, fit.slopes, fit.slopes_left
-        note = "; ".join([f"{len(fit)} sparse keys (max error {np.degrees(fit.max_error):.3g} deg)", *more, *warned])
-    else:
-        times = whole_key_frames(f0, f1, opts.key_step)
-        if not opts.constant_angular_speed:  # hit every key at its own frame, subframe keys included
-            times = np.unique(np.concatenate([times, frames]))
-        vals, slope, slope_in = values(times), None, None
-        note = f"{len(times)} keys"
-    static = np.array(getattr(owner, path), dtype=float)
-    write = needed_components(keyed_components(ob, fpath, size), vals, static)
+def _sparse_keys(owner, opts, rk: RotationKeys, values):
+    """(times, values, slopes, incoming slopes, note) of sparse Bezier keys within the tolerance."""
+    from ..core.keyfit import euler_angle_error, quaternion_angle_error
+
+    if rk.path == "rotation_axis_angle":
+        raise SplineMotionError(f"sparse rotation keys need {label(owner)} in Quaternion or Euler rotation mode "
+                                "(not Axis Angle); change its mode or key every N frames")
+    frames = rk.frames
+    f0, f1 = rk.span
+
+    def slopes(t, side=None):
+        """Central differences; at a key frame one-sided (``side`` "left", default
+        "right"): a Slerp turns a corner there."""
+        t = np.asarray(t, dtype=float)
+        at_key = np.isin(t, frames)
+        ahead = at_key & (side != "left") & (t < f1)
+        behind = at_key & ~ahead & (t > f0)
+        lo = np.where(ahead, t, np.maximum(t - FD_STEP, f0))
+        hi = np.where(behind, t, np.minimum(t + FD_STEP, f1))
+        v = values(np.concatenate([lo, hi]))
+        return (v[t.size:] - v[: t.size]) / (hi - lo)[:, None]
+
+    err = quaternion_angle_error if rk.path == "rotation_quaternion" else euler_angle_error(owner.rotation_mode)
+    # keys may sit at the original key frames too
+    cand = np.unique(np.concatenate([np.arange(np.ceil(f0), np.floor(f1) + 1), frames]))
+    # the key frames are always keys (on or off whole frames), with one-sided slopes there
+    fit, more = fit_sparse(f0, f1, values, slopes, opts.tolerance_rotation, err, candidates=cand,
+                           what="rotation", required=frames, left_slopes=lambda t: slopes(t, "left"),
+                           degrees=True)
+    warned = sparse_warning(opts, owner, fit, "rotation", np.degrees(fit.max_error), "degrees")
+    note = "; ".join([f"{len(fit)} sparse keys (max error {np.degrees(fit.max_error):.3g} deg)", *more, *warned])
+    return fit.times, fit.values, fit.slopes, fit.slopes_left, note
+
+
+def _dense_keys(opts, rk: RotationKeys, values):
+    """(times, values, None, None, note) of a key every ``key_step`` frames."""
+    times = whole_key_frames(*rk.span, opts.key_step)
+    if not opts.constant_angular_speed:  # hit every key at its own frame, subframe keys included
+        times = np.unique(np.concatenate([times, rk.frames]))
+    return times, values(times), None, None, f"{len(times)} keys"
+
+
+def _channel_keys(owner, rk: RotationKeys, times, vals, slope, slope_in) -> tuple[list[ChannelKeys], str]:
+    """The keys of the components to write (the keyed ones, and those the result moves),
+    and what the report says of the others."""
+    static = np.array(getattr(owner, rk.path), dtype=float)
+    write = needed_components(rk.keyed, vals, static)
     group = channel_group(owner, TRANSFORM_GROUP)
-    keys = [ChannelKeys(fpath, i, times, vals[:, i], None if slope is None else slope[:, i], group,
+    keys = [ChannelKeys(rk.fpath, i, times, vals[:, i], None if slope is None else slope[:, i], group,
                         slopes_left=None if slope_in is None else slope_in[:, i]) for i in write]
-    names = COMPONENTS[path]
-    if len(write) < size:
-        note += f"; wrote {', '.join(str(names[i]) for i in write)} (the others do not change)"
-    if turns_note:
-        note += "; " + turns_note
-    return keys, (f0, f1), note
+    names = COMPONENTS[rk.path]
+    if len(write) == rk.size:
+        return keys, ""
+    return keys, f"; wrote {', '.join(str(names[i]) for i in write)} (the others do not change)"
 
 
-def _first_key_value(ob, frame: float, owner=None):
+def compute_keys(ob, owner, opts, rk: RotationKeys, fcurves: FCurveIndex | None = None):
+    """(keys, frame range, note): the smoothed rotation keys of ``owner`` from its keys ``rk``."""
+    curve, turns_note = _smooth_curve(owner, opts, rk)
+    values = _channel_values(ob, owner, opts, rk, curve, turns_note, fcurves)
+    pick = _sparse_keys(owner, opts, rk, values) if opts.key_mode == "SPARSE" else _dense_keys(opts, rk, values)
+    times, vals, slope, slope_in, note = pick
+    keys, written = _channel_keys(owner, rk, times, vals, slope, slope_in)
+    return keys, rk.span, note + written + ("; " + turns_note if turns_note else "")
+
+
+def _plan(ob, opts, owner=None, fcurves: FCurveIndex | None = None) -> tuple[list[ChannelKeys], tuple[float, float],
+                                                                           str]:
+    """The rotation keys to write for ``owner`` (default ``ob`` itself; or a pose bone
+    of the armature ``ob``, whose channels are F-curves of ``ob``), its keyed range and
+    the report. ``fcurves``: the F-curves of ``ob`` indexed once (built when not given)."""
+    owner = ob if owner is None else owner
+    fcurves = FCurveIndex(ob) if fcurves is None else fcurves
+    check_target(ob, owner, opts, fcurves)
+    return compute_keys(ob, owner, opts, read_rotation_keys(ob, owner, opts, fcurves), fcurves)
+
+
+def _first_key_value(ob, frame: float, owner=None, fcurves: FCurveIndex | None = None):
     """The stored rotation channel values of ``owner`` (default ``ob``; or a pose bone of
     ``ob``) at ``frame`` (continuity starts there)."""
-    from . import anim
     from .read_keys import rotation_path
 
     owner = ob if owner is None else owner
+    fcurves = FCurveIndex(ob) if fcurves is None else fcurves
     path, size = rotation_path(owner)
-    chans = anim.channels(ob)
+    fpath = owner.path_from_id(path)
     out = np.array(getattr(owner, path), dtype=float)
-    if chans is not None:
-        for i in range(size):
-            fc = chans.find(owner.path_from_id(path), i)
-            if fc is not None:
-                out[i] = fc.evaluate(frame)
+    for i in range(size):
+        fc = fcurves.find(fpath, i)
+        if fc is not None:
+            out[i] = fc.evaluate(frame)
     return out
+
+
+def write_planned(plans, new_action: bool = False) -> None:
+    """Write the planned keys ``plans`` [(owner, keys, frame range, note)]: one
+    ``write_channels`` call per ID and frame range (all of an armature's bones at once),
+    everything validated before anything is written."""
+    groups: dict = {}
+    for owner, keys, rng, _note in plans:
+        groups.setdefault((owner.id_data.as_pointer(), rng), (owner.id_data, rng, []))[2].extend(keys)
+    if len(groups) > 1:  # with one call, write_channels validates everything before writing
+        for id_data, rng, keys in groups.values():
+            validate(id_data, keys, rng)
+    for id_data, rng, keys in groups.values():
+        write_channels(id_data, keys, frame_range=rng, new_action=new_action)
+
+
+def plan_all(objects, opts) -> list:
+    """[(owner, keys, frame range, note)] for every target in ``objects`` (objects or pose
+    bones), the F-curves of each ID indexed once for all its bones."""
+    indexes: dict = {}
+    plans = []
+    for owner in objects:
+        ob = owner.id_data
+        fcurves = indexes.get(ob.as_pointer())
+        if fcurves is None:
+            fcurves = indexes[ob.as_pointer()] = FCurveIndex(ob)
+        plans.append((owner, *_plan(ob, opts, owner, fcurves)))
+    return plans
 
 
 def run_smooth(context, scene, objects, opts) -> str:
@@ -314,12 +513,10 @@ def run_smooth(context, scene, objects, opts) -> str:
     if not objects:
         raise SplineMotionError("select the objects (or, in Pose Mode, the bones) whose rotation keys should be "
                                 "smoothed")
-    plans = [(owner, *_plan(owner.id_data, opts, owner)) for owner in objects]
-    for owner, keys, rng, _note in plans:
-        validate(owner.id_data, keys, rng)
+    plans = plan_all(objects, opts)
+    write_planned(plans, opts.new_action)
     parts = []
     for owner, keys, rng, note in plans:
-        write_channels(owner.id_data, keys, frame_range=rng, new_action=opts.new_action)
         channel = keys[0].data_path.rsplit(".", 1)[-1]
         parts.append(f"{label(owner)} ({channel}, frames {rng[0]:g}..{rng[1]:g}, {note})")
     how = dict((m[0], m[1]) for m in properties.ROTATION_METHODS)[opts.method]

@@ -209,16 +209,17 @@ def make_continuous(q, reference=None, axis: int = 0) -> np.ndarray:
     """Hemisphere-consistent signs: each quaternion along ``axis`` is given the sign (q or -q)
     nearest the previous one (the first nearest ``reference`` when given). Same rotations.
     """
-    q = np.moveaxis(np.array(q, dtype=float), axis, 0)
+    q = np.asarray(q, dtype=float)
+    if axis not in (0, -q.ndim):
+        q = np.moveaxis(q, axis, 0)
     if q.shape[0] == 0:
-        return np.moveaxis(q, 0, axis)
-    dots = np.sum(q[1:] * q[:-1], axis=-1)
-    flips = np.concatenate([np.zeros((1,) + dots.shape[1:], dtype=bool), dots < 0])
-    if reference is not None:
-        ref = np.asarray(reference, dtype=float)
-        flips[0] = np.sum(q[0] * ref, axis=-1) < 0
-    sign = np.where(np.cumsum(flips, axis=0) % 2 == 1, -1.0, 1.0)
-    return np.moveaxis(q * sign[..., None], 0, axis)
+        return np.moveaxis(q.copy(), 0, axis)
+    flips = np.empty(q.shape[:-1], dtype=bool)
+    np.less(np.sum(q[1:] * q[:-1], axis=-1), 0, out=flips[1:])
+    flips[0] = False if reference is None else np.sum(q[0] * np.asarray(reference, dtype=float), axis=-1) < 0
+    sign = 1.0 - 2.0 * (np.cumsum(flips, axis=0) & 1)  # -1 after an odd number of flips
+    out = q * sign[..., None]
+    return out if axis in (0, -q.ndim) else np.moveaxis(out, 0, axis)
 
 
 # ------------------------------------------------------------ matrices, vectors
