@@ -255,16 +255,19 @@ def _arc_values(table: tuple, seg: np.ndarray, u: np.ndarray) -> list[np.ndarray
 def _slerp_rows(a: np.ndarray, b: np.ndarray, u: np.ndarray) -> np.ndarray:
     """a (a^-1 b)^u for unit quaternions a, b (..., 4, n) stored component-major, u (n,),
     without taking the short way (as ``jslerp(shortest=False)``): (sin((1 - u) phi) a +
-    sin(u phi) b) / sin(phi), phi = 2 atan2(|a - b|, |a + b|) in [0, pi] (precise at every
-    angle); (1 - u) a + u b where sin(phi) < 1e-12."""
-    d, p = a - b, a + b
-    phi = 2.0 * np.arctan2(np.sqrt(np.einsum("...kn,...kn->...n", d, d)), np.sqrt(np.einsum("...kn,...kn->...n", p, p)))
+    sin(u phi) b) / sin(phi), phi = acos(a . b); (1 - u) a + u b where sin(phi) < 1e-12.
+    On the de Casteljau levels phi <= pi / 2 (neighbouring controls are hemisphere-
+    continuous), where acos loses digits only near 0, and there the weights are u and 1 - u
+    to far better than rounding."""
+    phi = np.arccos(np.clip(np.einsum("...kn,...kn->...n", a, b), -1.0, 1.0))
     sin_phi = np.sin(phi)
     tiny = sin_phi < 1e-12
     inv = 1.0 / np.where(tiny, 1.0, sin_phi)
     w1 = np.where(tiny, 1.0 - u, np.sin((1.0 - u) * phi) * inv)
     w2 = np.where(tiny, u, np.sin(u * phi) * inv)
-    return w1[..., None, :] * a + w2[..., None, :] * b
+    out = w1[..., None, :] * a
+    out += w2[..., None, :] * b
+    return out
 
 
 class SphericalCatmullRom(RotationCurve):
@@ -322,7 +325,11 @@ class SphericalCatmullRom(RotationCurve):
         u = (t - self._breaks[seg]) / np.diff(self._breaks)[seg]
         theta, start, side_r = self._fast
         a = theta[:, seg] * u  # (3, n)
-        level = np.cos(a)[:, None] * start[:, :, seg] + np.sin(a)[:, None] * side_r[:, :, seg]  # (3, 4, n)
+        level = start[:, :, seg]  # (3, 4, n), then cos(a) start + sin(a) side in place
+        level *= np.cos(a)[:, None]
+        turn = side_r[:, :, seg]
+        turn *= np.sin(a)[:, None]
+        level += turn
         while level.shape[0] > 1:
             level = _slerp_rows(level[:-1], level[1:], u)
         q = level[0]
