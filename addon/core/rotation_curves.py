@@ -24,6 +24,7 @@ from .validation import as_increasing, as_parameters
 __all__ = ["ConstantAngularSpeed", "RotationCurve", "Slerp", "SphericalCatmullRom", "Squad"]
 
 FRAMES = ("world", "body")
+_NO_TURN = 1e-12  # rad: a total turn this small is rounding (1e-159 made 1/sigma^3 overflow to NaN)
 _STILL = 1e-60  # angular speeds below this times the mean one count as standing still
 SIDES = ("right", "left")
 
@@ -374,8 +375,9 @@ class ConstantAngularSpeed(RotationCurve):
         self.table = ArcLengthTable(curve, tol=tol)
         a, b = curve.domain
         length = float(self.table.length)
-        if not length > 0:
-            raise ValueError("the rotation curve does not turn (total angle 0); there is nothing to re-time")
+        if not length > _NO_TURN:
+            raise ValueError(f"the rotation curve does not turn (total angle {length:.3g} rad, at most {_NO_TURN:g}); "
+                             "there is nothing to re-time")
         self.total_angle_turned = length
         self.angular_speed = length / (b - a)
         self._t0 = a

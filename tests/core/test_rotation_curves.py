@@ -425,3 +425,16 @@ def test_constant_angular_speed_through_a_hold_is_clean(method):
     moving = turned > 1e-9
     assert moving.sum() >= 30
     np.testing.assert_allclose(turned[moving], curve.angular_speed, rtol=1e-7)
+
+
+def test_a_turn_far_below_rounding_is_no_turn_to_retime():
+    """Keys 2.65e-159 rad apart (found by hypothesis: 1 / sigma^3 overflowed and the
+    inverse got NaN) are refused as not turning, as identical keys are; a turn of
+    1e-9 rad is still re-timed and stays finite."""
+    q = np.array([[1.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 2.65045311e-159]])
+    with pytest.raises(ValueError, match="does not turn"):
+        ConstantAngularSpeed(Slerp(np.array([0.0, 1.0]), q))
+    small = np.array([[1.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 5e-10]])
+    r = ConstantAngularSpeed(Slerp(np.array([0.0, 1.0]), small))(np.linspace(0.0, 1.0, 11))
+    assert np.isfinite(r).all()
+    assert np.allclose(2 * np.arctan2(r[:, 3], r[:, 0]), np.linspace(0.0, 1e-9, 11), rtol=1e-6, atol=1e-20)
