@@ -16,7 +16,7 @@ from math import comb, isfinite
 import numpy as np
 
 from .arclength import ArcLengthTable
-from .bernstein import bernstein_to_monomial, de_casteljau_split, elevate
+from .bernstein import de_casteljau_split, elevate, monomial_coefficients
 from .validation import as_increasing, as_parameters, check_finite
 
 EXTRAPOLATE = ("raise", "clamp", "extend")
@@ -170,8 +170,7 @@ class PiecewiseBezier:
         homog = ctrl if w is None else np.concatenate([ctrl * w[..., None], w[..., None]], axis=-1)
         self._homog = homog
         # Monomial coefficients, highest power first, each (m, D): Horner-ready.
-        mono = np.einsum("ki,mid->kmd", bernstein_to_monomial(p1 - 1), homog)
-        self._coef = {0: [np.ascontiguousarray(c) for c in mono[::-1]]}
+        self._coef = {0: monomial_coefficients(homog)[::-1]}
         self._tables: dict[int, np.ndarray] = {}
         self._inner = breaks[1:-1]
         self._finder: tuple | None = None

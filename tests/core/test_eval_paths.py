@@ -10,7 +10,7 @@ import pytest
 from scipy.interpolate import PPoly
 
 from addon.core import NURBS, Bezier, BSpline, CatmullRom, PiecewiseBezier, Polyline
-from addon.core.bernstein import bernstein_to_monomial
+from addon.core.bernstein import bernstein_basis, bernstein_to_monomial, monomial_coefficients
 
 RNG = np.random.default_rng(20261218)
 MODES = ("raise", "clamp", "extend")
@@ -201,3 +201,20 @@ def test_cyclic_numbers_wrap_as_arrays_do():
     values = curve(t)
     for i, x in enumerate(t):
         assert np.array_equal(curve(float(x)), values[i])
+
+
+@pytest.mark.parametrize("degree", [1, 2, 3, 5])
+def test_monomial_coefficients_are_the_matrix_product_bit_for_bit(degree):
+    """The power-basis conversion gives the same bits as the matrix product it replaced
+    (einsum over the Bernstein-to-monomial matrix), and the curve it builds matches the
+    Bernstein form evaluated directly to 1e-13."""
+    rng = np.random.default_rng(degree)
+    ctrl = rng.normal(size=(257, degree + 1, 4)) * 10.0 ** rng.integers(-3, 4, size=(257, 1, 1))
+    ref = np.einsum("ki,mid->kmd", bernstein_to_monomial(degree), ctrl)
+    got = monomial_coefficients(ctrl)
+    assert len(got) == degree + 1
+    assert all(np.array_equal(g, r) for g, r in zip(got, ref))
+    u = np.linspace(0.0, 1.0, 7)
+    power = sum(c[:, None, :] * u[None, :, None] ** k for k, c in enumerate(got))
+    direct = np.einsum("uk,mkd->mud", bernstein_basis(degree, u), ctrl)
+    assert np.abs(power - direct).max() <= 1e-13 * np.abs(ctrl).max()
