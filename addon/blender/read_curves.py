@@ -227,8 +227,8 @@ def _read_legacy(sp, index: int, name: str) -> _Spline:
         tilt = _get(bp, "tilt", n).astype(float)
         radius = _get(bp, "radius", n).astype(float)
         vec = _enum_value(bpy.types.BezierSplinePoint, "handle_left_type", "VECTOR")
-        vl = _get(bp, "handle_left_type", n, dtype=np.int32) == vec
-        vr = _get(bp, "handle_right_type", n, dtype=np.int32) == vec
+        vl = _get(bp, "handle_left_type", n, dtype=np.uint8) == vec  # stored as chars: uint8 is the fast copy
+        vr = _get(bp, "handle_right_type", n, dtype=np.uint8) == vec
         vec = vr & np.roll(vl, -1)
         vec = vec if sp.use_cyclic_u else vec[:-1]
         return _Spline(kind, pts, bool(sp.use_cyclic_u), res, source, left=left, right=right,
@@ -443,7 +443,11 @@ def _build(spl: _Spline, tilt_interp: int = 0, radius_interp: int = 0):
 
 def _check_length(ctrl: np.ndarray, spl: _Spline) -> None:
     ctrl = ctrl.reshape(-1, 3)
-    if (ctrl.max(axis=0) - ctrl.min(axis=0)).max() <= 1e-12 * (1.0 + np.abs(ctrl).max()):
+    # per coordinate column (numpy's axis-0 reduction of an (n, 3) array is ~10x slower);
+    # the largest |coordinate| is the larger of |min| and |max|: the same test as before
+    lo = np.array([ctrl[:, j].min() for j in range(3)])
+    hi = np.array([ctrl[:, j].max() for j in range(3)])
+    if (hi - lo).max() <= 1e-12 * (1.0 + max(np.abs(lo).max(), np.abs(hi).max())):
         raise SplineMotionError(
             f"every point of {spl.source} is at the same place, so the path has zero length; move its points apart"
         )
