@@ -275,19 +275,25 @@ def _key_field(kp, attr: str, width: int, dtype) -> np.ndarray:
     return buf.reshape(-1, width) if width > 1 else buf
 
 
-def _keys_in_range(kp, f0: float, f1: float) -> tuple[np.ndarray, slice | np.ndarray]:
-    """(co of every key, (N, 2) float32; which of them lie in [f0, f1] give or take KEY_EPS)."""
-    co = _key_field(kp, "co", 2, np.float32)
+def _keys_in_range(kp, f0: float, f1: float, known=None) -> tuple[np.ndarray, slice | np.ndarray]:
+    """(co of every key, (N, 2) float32; which of them lie in [f0, f1] give or take KEY_EPS).
+    ``known``: the ChannelKeys just written into this F-curve; when the F-curve holds as
+    many keys (so only those), co is theirs in float32, the bits Blender stores, unread."""
+    if known is not None and len(kp) == known.frames.size:
+        co = np.stack([known.frames, known.values], axis=-1).astype(np.float32)
+    else:
+        co = _key_field(kp, "co", 2, np.float32)
     x = co[:, 0]
     every = len(kp) == 0 or (x[0] >= f0 - KEY_EPS and x[-1] <= f1 + KEY_EPS)  # keys are sorted by frame
     return co, (slice(None) if every else (x >= f0 - KEY_EPS) & (x <= f1 + KEY_EPS))
 
 
-def keys_fingerprint(ob, channels: list[tuple[str, int]], f0: float, f1: float) -> str:
+def keys_fingerprint(ob, channels: list[tuple[str, int]], f0: float, f1: float, written=None) -> str:
     """Fingerprint of what the keys of ``ob`` in [f0, f1] on ``channels`` play: frame and
     value, interpolation, easing, handle types, and the handle positions and easing
     parameters only where an interpolation in range uses them (Bezier; Back, Elastic),
-    so a bake's LINEAR keys cost one float read per channel. Starts with ``KEYS_V2``."""
+    so a bake's LINEAR keys cost one float read per channel (none with ``written``: {(data
+    path, index): ChannelKeys} just written, see ``_keys_in_range``). Starts with ``KEYS_V2``."""
     chans = anim.channels(ob) if ob.animation_data else None
     enum = bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items
     bezier = enum["BEZIER"].value
@@ -299,7 +305,7 @@ def keys_fingerprint(ob, channels: list[tuple[str, int]], f0: float, f1: float) 
             parts.append(b"missing")
             continue
         kp = fc.keyframe_points
-        co, inside = _keys_in_range(kp, f0, f1)
+        co, inside = _keys_in_range(kp, f0, f1, (written or {}).get((data_path, index)))
         interp = _key_field(kp, "interpolation", 1, np.uint8)[inside]
         rows = [co[inside], interp] + [_key_field(kp, a, 1, np.uint8)[inside]
                                        for a in ("easing", "handle_left_type", "handle_right_type")]
@@ -374,7 +380,7 @@ def record(scene, plan, path_ob, opts) -> None:
         r.path, r.bake_id, r.order, r.owner = path_ob, bake_id, slot, ob.name
         r.options, r.frame_start, r.frame_end, r.channels = stored, f0, f1, json.dumps(chans)
         r.inputs = inputs_fingerprint(scene, ob, path_ob, opts)
-        r.keys = keys_fingerprint(ob, chans, f0, f1)
+        r.keys = keys_fingerprint(ob, chans, f0, f1, written={(k.data_path, int(k.index)): k for k in keys})
 
 
 def path_present(recipe, scene) -> bool:

@@ -76,3 +76,31 @@ def test_a_recipe_stored_by_an_earlier_version_reads_up_to_date_then_edited(scen
     assert bpy.ops.spline_motion.update_bakes(force=True) == {"FINISHED"}
     assert car.spline_motion_bakes[0].keys.startswith(recipes.KEYS_V2)
     assert _state(scene, car) == recipes.UP_TO_DATE
+
+
+@pytest.mark.parametrize("case", ["every frame", "follow path, quaternion", "sparse keys", "keys kept outside"])
+def test_the_digest_a_bake_records_is_the_one_its_keys_read_back_give(scene, case):  # noqa: F811
+    """A bake records its keys' digest from the values it wrote (no read-back of co): it
+    is the digest of the keys as Blender stores them, read back, bit for bit."""
+    from tests.blender.test_live_bakes import _select
+    from tests.blender.test_ops_bake import bezier_path
+
+    road = bezier_path(scene)
+    car = bpy.data.objects.new("Car", None)
+    scene.collection.objects.link(car)
+    opts = {}
+    if case == "follow path, quaternion":
+        car.rotation_mode = "QUATERNION"
+        opts = dict(orientation="FOLLOW")
+    elif case == "sparse keys":
+        opts = dict(orientation="FOLLOW", key_mode="SPARSE")
+    elif case == "keys kept outside":
+        for f in (scene.frame_start - 20, scene.frame_end + 20):
+            car.location = (f, 0.0, 0.0)
+            car.keyframe_insert("location", frame=f)
+    _select([car], road)
+    assert bpy.ops.spline_motion.bake_along_curve(**opts) == {"FINISHED"}
+    r = car.spline_motion_bakes[0]
+    read_back = recipes.keys_fingerprint(car, recipes.channels_of(r), r.frame_start, r.frame_end)
+    assert r.keys == read_back
+    assert _state(scene, car) == recipes.UP_TO_DATE
