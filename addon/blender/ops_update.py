@@ -159,7 +159,7 @@ def update_bakes(context, scene, objects=None, force: bool = False, known: dict 
             span, chans = old[ob.name]
             if r is not None and span != (r.frame_start, r.frame_end):
                 _drop_outside(ob, chans, span, (r.frame_start, r.frame_end))
-                r.keys = recipes.keys_fingerprint(ob, recipes.channels_of(r), r.frame_start, r.frame_end)
+                r.keys = recipes.recipe_keys(ob, r)
         lead = ", ".join(sorted(scoped & set(order)))
         outcomes += [Outcome(ob.name, "updated", f"along {path_ob.name}" +
                              ("" if ob.name in scoped else f", baked together with {lead}")) for ob in targets]

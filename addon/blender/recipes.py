@@ -40,7 +40,7 @@ from bpy.props import CollectionProperty, IntProperty, PointerProperty, StringPr
 from . import anim, properties
 from .errors import SplineMotionError
 from .frame_ranges import frame_range, scene_fps
-from .targets import is_animated, is_static, static_map
+from .targets import is_animated, is_static, nla_time, static_map
 
 UP_TO_DATE, CHANGED, EDITED, NO_PATH = "UP_TO_DATE", "CHANGED", "EDITED", "NO_PATH"
 STATE_TEXT = {UP_TO_DATE: "up to date", CHANGED: "path changed", EDITED: "edited by hand", NO_PATH: "path missing"}
@@ -380,7 +380,7 @@ def record(scene, plan, path_ob, opts) -> None:
         r.path, r.bake_id, r.order, r.owner = path_ob, bake_id, slot, ob.name
         r.options, r.frame_start, r.frame_end, r.channels = stored, f0, f1, json.dumps(chans)
         r.inputs = inputs_fingerprint(scene, ob, path_ob, opts)
-        r.keys = keys_fingerprint(ob, chans, f0, f1, written={(k.data_path, int(k.index)): k for k in keys})
+        r.keys = recipe_keys(ob, r, written={(k.data_path, int(k.index)): k for k in keys})
 
 
 def path_present(recipe, scene) -> bool:
@@ -389,9 +389,28 @@ def path_present(recipe, scene) -> bool:
     return p is not None and p.type in {"CURVE", "CURVES"} and p.name in scene.objects
 
 
+def _action_span(ob, f0: float, f1: float) -> tuple[float, float]:
+    """The scene frames f0..f1 in the frames of the action the keys went into (NLA tweak
+    mode maps them through the strip); unmapped when the action is not played as written
+    (its keys then differ from the recorded ones anyway, and read as edited)."""
+    try:
+        scale, offset = nla_time(ob, f0, f1)
+    except SplineMotionError:
+        return f0, f1
+    return scale * f0 + offset, scale * f1 + offset
+
+
+def recipe_keys(ob, recipe, written=None, fingerprint=None) -> str:
+    """The keys fingerprint of ``recipe``'s channels over its frames (in action frames)."""
+    a0, a1 = _action_span(ob, recipe.frame_start, recipe.frame_end)
+    if fingerprint is not None:
+        return fingerprint(ob, channels_of(recipe), a0, a1)
+    return keys_fingerprint(ob, channels_of(recipe), a0, a1, written=written)
+
+
 def _keys_edited(ob, recipe) -> bool:
     fingerprint = keys_fingerprint if recipe.keys.startswith(KEYS_V2) else _keys_fingerprint_v1
-    return fingerprint(ob, channels_of(recipe), recipe.frame_start, recipe.frame_end) != recipe.keys
+    return recipe_keys(ob, recipe, fingerprint=fingerprint) != recipe.keys
 
 
 def _inputs_changed(scene, ob, recipe) -> bool:

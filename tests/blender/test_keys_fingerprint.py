@@ -104,3 +104,36 @@ def test_the_digest_a_bake_records_is_the_one_its_keys_read_back_give(scene, cas
     read_back = recipes.keys_fingerprint(car, recipes.channels_of(r), r.frame_start, r.frame_end)
     assert r.keys == read_back
     assert _state(scene, car) == recipes.UP_TO_DATE
+
+
+def test_in_nla_tweak_mode_a_hand_edit_of_the_baked_keys_is_kept(scene):  # noqa: F811
+    """Baked in tweak mode on a strip at frame 101 (keys at action frames 1..50): the
+    recipe's digest covers those keys, so a hand edit reads EDITED and Update Bakes keeps
+    it (before, the digest looked at action frames 101..150, held no key, and an update
+    would have overwritten the edit)."""
+    from tests.blender.test_live_bakes import _edit_road, _select
+    from tests.blender.test_ops_bake import bezier_path
+
+    scene.frame_start, scene.frame_end = 101, 150
+    road = bezier_path(scene)
+    car = bpy.data.objects.new("Car", None)
+    scene.collection.objects.link(car)
+    car.keyframe_insert("location", frame=1)
+    car.location.x = 3.0
+    car.keyframe_insert("location", frame=50)
+    ad = car.animation_data
+    ad.nla_tracks.new().strips.new("Drive", 101, ad.action).select = True
+    ad.action = None
+    ad.use_tweak_mode = True
+    _select([car], road)
+    assert bpy.ops.spline_motion.bake_along_curve() == {"FINISHED"}
+    fc = anim.channels(car).find("location", 0)
+    assert fc.keyframe_points[0].co[0] == 1.0 and fc.keyframe_points[-1].co[0] == 50.0
+    assert _state(scene, car) == recipes.UP_TO_DATE
+    fc.keyframe_points[20].co.y += 5.0
+    fc.update()
+    edited = fc.keyframe_points[20].co.y
+    assert _state(scene, car) == recipes.EDITED
+    _edit_road(road)
+    assert bpy.ops.spline_motion.update_bakes() == {"FINISHED"}
+    assert anim.channels(car).find("location", 0).keyframe_points[20].co.y == edited
