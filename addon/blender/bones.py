@@ -35,7 +35,9 @@ def named_bones(armature, names: list[str]) -> list:
     """The pose bones of ``armature`` called ``names`` (CLI ``--bones``); refuses a
     missing bone or an object that is not an armature."""
     if armature.type != "ARMATURE":
-        raise SplineMotionError(f"{armature.name} is a {armature.type.lower()} object, not an armature: "
+        kind = armature.type.lower()
+        raise SplineMotionError(f"{armature.name} is {'an' if kind[0] in 'aeiou' else 'a'} {kind} object, not an "
+                                "armature: "
                                 "bones need the armature object")
     out = []
     for name in names:
@@ -195,6 +197,19 @@ def check_bake_bones(bones: list, path_ob, new_action: bool, orientation: bool) 
 
     for arm in {pb.id_data.name: pb.id_data for pb in bones}.values():
         check_editable(arm, new_action)
+        if arm.data.pose_position == "REST":
+            raise SplineMotionError(f"{arm.name} shows its Rest Position, where poses do not play: set Pose "
+                                    "Position to Pose Position (Armature properties, Skeleton), then bake")
+        q = arm
+        while q is not None:  # a live bake moving the armature: bone bakes are not stored to follow it
+            if len(getattr(q, "spline_motion_bakes", ())):
+                along = q.spline_motion_bakes[0].path
+                raise SplineMotionError(
+                    f"{q.name} moves by a live bake{f' along {along.name}' if along else ''}, which Update Bakes "
+                    f"re-bakes, and bone bakes are not stored yet: after such an update these bones would play off "
+                    f"the path. Forget {q.name}'s live bake first (Spline Motion panel, Live Bakes: Forget), then bake "
+                    "the bones")
+            q = q.parent
     baked = {(pb.id_data.name, pb.name) for pb in bones}
     for pb in bones:
         check_location_bone(pb, "Bake Along Curve")

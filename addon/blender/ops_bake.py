@@ -509,7 +509,9 @@ def named_path(scene, name: str):
     if ob is None:
         raise SplineMotionError(f"there is no object named {name!r} to use as the path")
     if ob.type not in {"CURVE", "CURVES"}:
-        raise SplineMotionError(f"the path {name!r} is a {ob.type.lower()} object, not a Curve or Curves object")
+        kind = ob.type.lower()
+        raise SplineMotionError(f"the path {name!r} is {'an' if kind[0] in 'aeiou' else 'a'} {kind} object, not a "
+                                "Curve or Curves object")
     if scene.objects.get(name) is None:
         raise SplineMotionError(f"the path {name!r} is not in the scene {scene.name!r}")
     return ob
@@ -546,6 +548,9 @@ class SPLINE_MOTION_OT_bake_along_curve(SplineMotionOperator, bpy.types.Operator
         elif self.path:
             path_ob = named_path(scene, self.path)
             objects = selected_others(context, exclude=path_ob)
+            if not objects:
+                raise SplineMotionError(f"no objects to move: select the objects to move along {path_ob.name} "
+                                        "(the path named in Path)")
         else:
             path_ob = context.active_object
             if path_ob is None or path_ob.type not in {"CURVE", "CURVES"}:

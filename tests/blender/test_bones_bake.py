@@ -363,7 +363,29 @@ def _muted(arm):
             fc.mute = True
 
 
+def _rest_position(arm):
+    arm.data.pose_position = "REST"
+
+
+def _live_baked(arm):
+    """The armature object itself baked along a ring (a live bake Update Bakes re-bakes)."""
+    bpy.ops.object.mode_set(mode="OBJECT")
+    bpy.ops.curve.primitive_bezier_circle_add(radius=3.0)
+    ring = bpy.context.active_object
+    ring.name = "Ring"
+    for ob in bpy.context.view_layer.objects:
+        ob.select_set(ob is arm)
+    bpy.context.view_layer.objects.active = arm
+    assert bpy.ops.spline_motion.bake_along_curve(path="Ring") == {"FINISHED"}
+    assert len(arm.spline_motion_bakes) == 1
+    bpy.ops.object.mode_set(mode="POSE")
+    select_bones(arm, {"Tip"})
+
+
 @pytest.mark.parametrize("setup, kwargs, message", [
+    (_rest_position, {}, "Rig shows its Rest Position"),
+    (_live_baked, {}, "Rig moves by a live bake along Ring, which Update Bakes re-bakes"),
+    (None, {"path": "Rig"}, "the path 'Rig' is an armature object"),
     (_connected, {}, "Rig: Mid is connected to its parent"),
     (_driven, {}, r"pose.bones\[\"Tip\"\].location\[1\] is driven by a driver"),
     (_constrained, {}, "Rig: Tip has constraints"),
@@ -425,6 +447,10 @@ def test_path_property_moves_every_selected_object(scene):
             heads.append(np.array(ob.matrix_world.translation))
         check_on_path(truth, np.array(heads), frames)
     assert path.animation_data is None  # the path itself is not baked
+    for ob in bpy.context.view_layer.objects:  # only the path selected: nothing to move, said so
+        ob.select_set(ob is path)
+    with pytest.raises(RuntimeError, match="no objects to move: select the objects to move along Road"):
+        bpy.ops.spline_motion.bake_along_curve(path="Road")
 
 
 def test_bone_bakes_are_not_stored_and_auto_update_says_so(scene):
