@@ -240,9 +240,15 @@ def _write_channel(fc, ck: ChannelKeys, lo: float, hi: float, enums: dict) -> in
     kp = fc.keyframe_points
     n_old = len(kp)
     nn = ck.frames.size
-    # The keys of an F-curve are sorted by frame (Blender keeps them so; its evaluation
-    # and FCurve.range() rely on it): the first and the last say whether any lies outside.
-    if n_old == 0 or (kp[0].co[0] >= lo - FRAME_EPS and kp[-1].co[0] <= hi + FRAME_EPS):
+    # Every old key's frame is read (a script can leave keys out of frame order, and the
+    # first and last would then not say whether one lies outside: it would be lost).
+    old_co = np.empty(2 * n_old, np.float32)
+    if n_old:
+        kp.foreach_get("co", old_co)
+    of = old_co[0::2].astype(float)
+    before = of < lo - FRAME_EPS
+    after = of > hi + FRAME_EPS
+    if not (before.any() or after.any()):
         new = _new_rows(ck, enums)
         kp.clear()
         kp.add(nn)
@@ -257,11 +263,6 @@ def _write_channel(fc, ck: ChannelKeys, lo: float, hi: float, enums: dict) -> in
         # sort that moves nothing; the automatic handles are computed here
         kp.handles_recalc()
         return n_old
-    old_co = np.empty(2 * n_old, np.float32)
-    kp.foreach_get("co", old_co)
-    of = old_co[0::2].astype(float)
-    before = of < lo - FRAME_EPS
-    after = of > hi + FRAME_EPS
     nb, na = int(before.sum()), int(after.sum())
     new = _new_rows(ck, enums)
     old = read_key_fields(fc)

@@ -165,16 +165,21 @@ def test_dense_keys_get_blenders_own_automatic_handles(scene):
         assert ours.location.x == pytest.approx(float(np.float32(values[f - 1])), abs=1e-6)
 
 
-@pytest.mark.parametrize("outside", ["first", "last"])
-def test_a_key_outside_the_range_at_either_end_is_kept(scene, outside):
-    """The first and last keys decide the one-pass write: one of them outside the range
-    takes the path that keeps it, exactly."""
+@pytest.mark.parametrize("outside", ["first", "last", "middle, keys out of frame order"])
+def test_a_key_outside_the_range_is_kept(scene, outside):
+    """A key outside the range is kept exactly, wherever it is: first, last, or in the
+    middle of keys a script left out of frame order (foreach_set without fc.update(),
+    found by review: deciding from the first and last keys lost it)."""
     ob = empty("Ob")
-    kept_frame = 0.0 if outside == "first" else 30.0
+    kept_frame = {"first": 0.0, "last": 30.0}.get(outside, 100.0)
     for f, v in ((kept_frame, 5.0), (10.0, 1.0), (15.0, 2.0)):
         ob.location.x = v
         ob.keyframe_insert("location", index=0, frame=f)
     fc = anim.channels(ob).find("location", 0)
+    if outside.startswith("middle"):  # frames 10, 100, 15 as a script may leave them
+        kp = fc.keyframe_points
+        kp.foreach_set("co", np.array([10.0, 1.0, 100.0, 5.0, 15.0, 2.0], np.float32))
+        assert [k.co[0] for k in kp] == [10.0, 100.0, 15.0]
     kept = next(k for k in fc.keyframe_points if k.co[0] == kept_frame)
     kept_fields = (tuple(kept.co), tuple(kept.handle_left), tuple(kept.handle_right), kept.interpolation)
     frames = np.arange(5.0, 21.0)
