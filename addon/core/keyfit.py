@@ -62,6 +62,15 @@ _BLENDER_ULPS = 3.0  # float32 steps (of the largest value) Blender's evaluation
 _MAX_PIECES = 64  # at most this many pieces per bad segment in one refinement round
 
 
+class Float32FloorError(ValueError):
+    """``tol`` is not above what float32 keys can hold (``floor``, in the error's units)
+    where the values are ``size`` large, at ``frame``."""
+
+    def __init__(self, message: str, floor: float, size: float, frame: float):
+        super().__init__(message)
+        self.floor, self.size, self.frame = floor, size, frame
+
+
 # ----------------------------------------------------------------- error functions
 class SampleError:
     """An error per sample that prepares its exact side once.
@@ -797,10 +806,10 @@ def fit_keys(
     worst_room = float(room.max())
     if not (np.isfinite(worst_room) and room.min() >= 0 and worst_room < tol):
         i = int(np.argmax(room))
-        raise ValueError(
+        raise Float32FloorError(
             f"tol = {tol:g} is not above the float32 floor {worst_room:.3g} at frame {grid[i]:g}, where values are "
-            f"{np.abs(exact[i]).max():.3g} in size: F-curves cannot hold them closer; raise tol (or give margin)"
-        )
+            f"{np.abs(exact[i]).max():.3g} in size: F-curves cannot hold them closer; raise tol (or give margin)",
+            floor=worst_room, size=float(np.abs(exact[i]).max()), frame=float(grid[i]))
     prob = _Problem(grid, ref, cand_grid, exact[cand_grid], slopes, slopes_left, error, float32, room)
     # the search checks a sub-grid (the candidates and every step-th uniform sample), with the error's
     # cheaper form if it has one; the result is checked on the full grid with the error itself

@@ -368,3 +368,33 @@ def test_euler_rotation(scene, method, order):
           f"fcurve.evaluate {math.degrees(blender.max()):.3g} deg, matrix_world {math.degrees(world.max()):.3g} deg")
     assert blender.max() <= bound(fk, tol)
     assert world.max() <= bound(fk, tol)
+
+
+def test_a_tolerance_below_the_float32_floor_is_refused_saying_what_works(scene):
+    """Sparse keys along a road 280 units across at the default tolerance (1e-4): float32
+    keys cannot hold values that large so closely (spacing about 3e-5 there, half of it
+    on each side): a refusal naming the least workable tolerance, nothing written (it
+    was a traceback, found by review); that tolerance then bakes."""
+    import re
+
+    import addon
+    from tests.blender.scene_state import scene_fingerprint
+    from tests.blender.test_ops_bake import bezier_path
+
+    addon.register()
+    scene.frame_start, scene.frame_end = 1, 81
+    road = bezier_path(scene)
+    road.scale = (40.0, 40.0, 40.0)
+    car = bpy.data.objects.new("Car", None)
+    scene.collection.objects.link(car)
+    for ob in scene.objects:
+        ob.select_set(True)
+    bpy.context.view_layer.objects.active = road
+    before = scene_fingerprint()
+    with pytest.raises(RuntimeError, match="finer than float32 keys can hold") as err:
+        bpy.ops.spline_motion.bake_along_curve(key_mode="SPARSE")
+    assert scene_fingerprint() == before
+    least = float(re.search(r"raise the tolerance to at least ([0-9.e-]+)", str(err.value)).group(1))
+    size = 40.0 * 8.0  # the road's largest coordinate, about: float32 spacing there 3e-5
+    assert np.spacing(np.float32(size)) <= least <= 40 * np.spacing(np.float32(size))  # a few ulps, 3 axes
+    assert bpy.ops.spline_motion.bake_along_curve(key_mode="SPARSE", tolerance_location=least) == {"FINISHED"}
