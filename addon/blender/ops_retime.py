@@ -99,6 +99,12 @@ def sparse_warning(opts, ob, fit, what: str, error: float, unit: str) -> list[st
         return []
     text = (f"{label(ob)}: the {what} turns or moves too fast between frames for the tolerance; it has a key on "
             f"every frame there, and the largest error between frames is {error:.3g} {unit}")
+    return _warning(opts, text)
+
+
+def _warning(opts, text: str) -> list[str]:
+    """A WARNING report through ``opts.warn`` (the operator; returns []), else a
+    "WARNING: ..." note for the report (CLI)."""
     warn = getattr(opts, "warn", None)
     if callable(warn):
         warn(text)
@@ -195,6 +201,13 @@ def _plan(scene, owner, opts):
     table = ArcLengthTable(curve, tol=FCURVE_ARC_TOL if opts.path_source == "FCURVES" else ARC_TOL)
     if not table.length > 0:
         raise SplineMotionError(f"{name} does not move between its location keys: nothing to re-time")
+    unmeasured = []
+    if opts.path_source == "FCURVES" and not table.converged:  # e.g. Circ easing: infinite speed at its keys
+        unmeasured = _warning(opts, f"{name}: the length of its F-curve path could not be measured to the "
+                              "tolerance (its speed is too rough to integrate: Circ easing's is infinite at the keys; "
+                              "Back, Bounce, Elastic, or float32 noise), so the re-timed speed may be off by more "
+                              "than the tolerance (0.2% for Circ Ease In, measured); the Catmull-Rom path (Through "
+                              "Keys) is exact")
     s_edge = table.s(key_param[edges])
     s_edge[0], s_edge[-1] = 0.0, table.length
     s_edge = np.maximum.accumulate(s_edge)
@@ -249,6 +262,7 @@ def _plan(scene, owner, opts):
         note = f"{len(times)} keys"
     if holds:
         note += f"; kept {len(holds)} hold(s)"
+    note = "; ".join([note, *unmeasured])
     write = needed_components(keyed_components(ob, lpath, 3), loc, np.array(owner.location, dtype=float))
     if len(write) < 3:
         note += f"; wrote location {', '.join('XYZ'[i] for i in write)} (the others do not change)"

@@ -230,3 +230,26 @@ def test_retime_on_sine_keys_as_before(scene, monkeypatch):
     assert np.linalg.norm(new - old, axis=1).max() < 2e-4 * length
     assert err_new < 2e-5 * length
     assert err_new <= err_old + 1e-6 * length
+
+
+def test_a_circ_eased_f_curve_path_retime_warns_that_its_length_is_not_met(capfd):
+    """Circ easing's speed is infinite at its keys: the F-Curves path's arc length cannot
+    be integrated to the tolerance (a straight path of keys with Circ Ease In measured
+    0.18% short, review). The retime says so in a WARNING instead of staying silent."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    addon.register()
+    ob = bpy.data.objects.new("M", None)
+    bpy.context.scene.collection.objects.link(ob)
+    for f, p in [(1, (0, 0, 0)), (30, (5, 2, 0)), (60, (6, 8, 1)), (100, (0, 10, 3))]:
+        ob.location = p
+        ob.keyframe_insert("location", frame=f)
+    for fc in channels(ob):
+        for k in fc.keyframe_points:
+            k.interpolation, k.easing = "CIRC", "EASE_IN"
+        fc.update()
+    ob.select_set(True)
+    bpy.context.view_layer.objects.active = ob
+    capfd.readouterr()
+    assert bpy.ops.spline_motion.retime_motion(path_source="FCURVES", keep_holds=False) == {"FINISHED"}
+    out = capfd.readouterr().out
+    assert "could not be measured to the tolerance" in out and "Warning" in out, out
