@@ -288,16 +288,10 @@ def _keys_in_range(kp, f0: float, f1: float, known=None) -> tuple[np.ndarray, sl
     return co, (slice(None) if every else (x >= f0 - KEY_EPS) & (x <= f1 + KEY_EPS))
 
 
-def keys_fingerprint(ob, channels: list[tuple[str, int]], f0: float, f1: float, written=None) -> str:
-    """Fingerprint of what the keys of ``ob`` in [f0, f1] on ``channels`` play: frame and
-    value, interpolation, easing, handle types, and the handle positions and easing
-    parameters only where an interpolation in range uses them (Bezier; Back, Elastic),
-    so a bake's LINEAR keys cost one float read per channel (none with ``written``: {(data
-    path, index): ChannelKeys} just written, see ``_keys_in_range``). Starts with ``KEYS_V2``."""
+def _channel_parts(ob, channels: list[tuple[str, int]], f0: float, f1: float, rows, written=None) -> list:
+    """What the fingerprints hash, channel by channel: "missing", or the F-curve's mute
+    and modifier count and the bytes of ``rows(kp, co, inside)`` (arrays of its keys)."""
     chans = anim.channels(ob) if ob.animation_data else None
-    enum = bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items
-    bezier = enum["BEZIER"].value
-    params = (enum["BACK"].value, enum["ELASTIC"].value)
     parts = []
     for data_path, index in channels:
         fc = chans.find(data_path, index) if chans is not None else None
@@ -306,33 +300,42 @@ def keys_fingerprint(ob, channels: list[tuple[str, int]], f0: float, f1: float, 
             continue
         kp = fc.keyframe_points
         co, inside = _keys_in_range(kp, f0, f1, (written or {}).get((data_path, index)))
+        parts += [fc.mute, len(fc.modifiers)] + [r.tobytes() for r in rows(kp, co, inside)]
+    return parts
+
+
+def keys_fingerprint(ob, channels: list[tuple[str, int]], f0: float, f1: float, written=None) -> str:
+    """Fingerprint of what the keys of ``ob`` in [f0, f1] on ``channels`` play: frame and
+    value, interpolation, easing, handle types, and the handle positions and easing
+    parameters only where an interpolation in range uses them (Bezier; Back, Elastic),
+    so a bake's LINEAR keys cost one float read per channel (none with ``written``: {(data
+    path, index): ChannelKeys} just written, see ``_keys_in_range``). Starts with ``KEYS_V2``."""
+    enum = bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items
+    bezier = enum["BEZIER"].value
+    params = (enum["BACK"].value, enum["ELASTIC"].value)
+
+    def rows(kp, co, inside):
         interp = _key_field(kp, "interpolation", 1, np.uint8)[inside]
-        rows = [co[inside], interp] + [_key_field(kp, a, 1, np.uint8)[inside]
-                                       for a in ("easing", "handle_left_type", "handle_right_type")]
+        out = [co[inside], interp] + [_key_field(kp, a, 1, np.uint8)[inside]
+                                      for a in ("easing", "handle_left_type", "handle_right_type")]
         if np.any(interp == bezier):
-            rows += [_key_field(kp, a, 2, np.float32)[inside] for a in ("handle_left", "handle_right")]
+            out += [_key_field(kp, a, 2, np.float32)[inside] for a in ("handle_left", "handle_right")]
         if np.any(np.isin(interp, params)):
-            rows += [_key_field(kp, a, 1, np.float32)[inside] for a in ("back", "amplitude", "period")]
-        parts += [fc.mute, len(fc.modifiers)] + [r.tobytes() for r in rows]
-    return KEYS_V2 + _digest(parts)
+            out += [_key_field(kp, a, 1, np.float32)[inside] for a in ("back", "amplitude", "period")]
+        return out
+
+    return KEYS_V2 + _digest(_channel_parts(ob, channels, f0, f1, rows, written))
 
 
 def _keys_fingerprint_v1(ob, channels: list[tuple[str, int]], f0: float, f1: float) -> str:
     """The fingerprint recipes stored before ``KEYS_V2`` (co, both handles and
     interpolation of every key in range), to compare files baked by earlier versions."""
-    chans = anim.channels(ob) if ob.animation_data else None
-    parts = []
-    for data_path, index in channels:
-        fc = chans.find(data_path, index) if chans is not None else None
-        if fc is None:
-            parts.append(b"missing")
-            continue
-        kp = fc.keyframe_points
-        co, inside = _keys_in_range(kp, f0, f1)
-        rows = [co[inside]] + [_key_field(kp, a, 2, np.float32)[inside] for a in ("handle_left", "handle_right")]
-        rows.append(_key_field(kp, "interpolation", 1, np.int32)[inside])
-        parts += [fc.mute, len(fc.modifiers)] + [r.tobytes() for r in rows]
-    return _digest(parts)
+
+    def rows(kp, co, inside):
+        return [co[inside]] + [_key_field(kp, a, 2, np.float32)[inside] for a in ("handle_left", "handle_right")] + [
+            _key_field(kp, "interpolation", 1, np.int32)[inside]]
+
+    return _digest(_channel_parts(ob, channels, f0, f1, rows))
 
 
 # ------------------------------------------------------------------ record / state
