@@ -37,10 +37,15 @@ class SplineMotionOperator:
     """Mixin for the Spline Motion operators (with ``bpy.types.Operator``)."""
 
     bl_options = {"REGISTER", "UNDO"}
+    modes = ("OBJECT", "POSE")
+    """The modes (``context.mode``) the operator runs in: objects in Object Mode, bones in
+    Pose Mode; anywhere else it refuses (``check_mode``). None: every mode."""
 
     def execute(self, context):
         self._warnings = []
         try:
+            if self.modes is not None:
+                check_mode(context, self.bl_label, self.modes)
             message = self.run(context)
         except USER_ERRORS as err:
             self.report({"ERROR"}, str(err))
@@ -63,6 +68,29 @@ class SplineMotionOperator:
         if not hasattr(self, "_warnings"):
             self._warnings = []
         self._warnings.append(text)
+
+
+def check_mode(context, what: str, modes=("OBJECT", "POSE")) -> None:
+    """Refuse to run ``what`` (an operator's label) outside ``modes`` (``context.mode``
+    values): in Edit Mode the selection is of points or edit bones, not of the objects or
+    pose bones the operators key, and an armature's object would be taken for its bones."""
+    mode = getattr(context, "mode", "OBJECT")
+    if mode in modes:
+        return
+    ob = context.active_object
+    if ob is None:
+        raise SplineMotionError(f"{what} works in Object Mode (on objects) or Pose Mode (on bones), not in the "
+                                f"current mode ({mode.replace('_', ' ').title()}): switch to Object Mode first")
+    mode_name = ob.bl_rna.properties["mode"].enum_items[ob.mode].name if ob.mode in {
+        i.identifier for i in ob.bl_rna.properties["mode"].enum_items} else ob.mode.title()
+    if ob.type == "ARMATURE" and ob.mode == "EDIT" and "POSE" in modes:
+        raise SplineMotionError(
+            f"{what} works on bones in Pose Mode and on objects in Object Mode; '{ob.name}' is in Edit Mode, where "
+            f"bones are edited, not posed or keyed: switch to Pose Mode (Ctrl+Tab) for its bones, or to Object "
+            "Mode (Tab) for the armature object; nothing was changed")
+    raise SplineMotionError(
+        f"{what} works on objects in Object Mode (and on bones in Pose Mode); '{ob.name}' is in {mode_name}: "
+        "switch to Object Mode (Tab) first; nothing was changed")
 
 
 # ------------------------------------------------------------------- progress

@@ -15,6 +15,7 @@ class SPLINE_MOTION_OT_reset_settings(SplineMotionOperator, bpy.types.Operator):
 
     bl_idname = "spline_motion.reset_settings"
     bl_label = "Reset Settings"
+    modes = None  # settings only: any mode
 
     @classmethod
     def poll(cls, context):

@@ -183,6 +183,7 @@ class SPLINE_MOTION_OT_update_bakes(SplineMotionOperator, bpy.types.Operator):
 
     bl_idname = "spline_motion.update_bakes"
     bl_label = "Update Bakes"
+    modes = None  # also in Edit Mode of a path: bakes follow its edits
 
     force: BoolProperty(name="Force", default=False,
                         description="Also re-bake bakes that are up to date, and bakes whose keys were edited by "
@@ -218,6 +219,7 @@ class SPLINE_MOTION_OT_update_bakes(SplineMotionOperator, bpy.types.Operator):
 
 
 class _RecipeOperator(SplineMotionOperator):
+    modes = None
     index: IntProperty(name="Bake", description="Which of the active object's bakes (0 is the first)", default=0,
                        min=0)
 
