@@ -16,7 +16,14 @@ import numpy as np
 
 from ..core import channels as core_channels
 from .errors import SplineMotionError
-from .targets import Target, active_constraints, nla_time, start_values
+from .targets import (
+    Target,
+    active_constraints,
+    nla_time,
+    scaled_follow_path_above,
+    start_values,
+    uneven_follow_path_message,
+)
 
 
 def in_pose_mode(context) -> bool:
@@ -267,6 +274,9 @@ class BoneTarget(Target):
         try:
             return core_channels.rotation_from_world(world_q, self.maps, np.array([1.0, 0.0, 0.0, 0.0]))
         except ValueError:
+            cause = scaled_follow_path_above(pb)
+            if cause is not None:
+                raise SplineMotionError(uneven_follow_path_message(label(pb), cause)) from None
             raise SplineMotionError(
                 f"the armature {pb.id_data.name} or the parent bones of {pb.name} mirror, shear or scale unevenly "
                 "(object scale or bone scale): the bone's axes cannot follow the path exactly; apply the armature's "

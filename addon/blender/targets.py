@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import bpy
 import numpy as np
 from mathutils import Matrix
 
@@ -133,6 +134,9 @@ class Target:
         try:
             return core_channels.rotation_from_world(world_q, self.maps, dq)
         except ValueError:
+            cause = scaled_follow_path_above(ob)
+            if cause is not None:
+                raise SplineMotionError(uneven_follow_path_message(ob.name, cause)) from None
             raise SplineMotionError(
                 f"the parent of {ob.name} mirrors, shears or scales unevenly: its axes cannot follow the path "
                 "exactly; apply the parent's scale, or bake without orientation"
@@ -286,6 +290,60 @@ def _scaled_follow_path(ob):
             if np.abs(scale - 1.0).max() > 1e-6:
                 return c, tgt
     return None
+
+
+def _uneven(ob) -> tuple | None:
+    """The world scale (3,) of ``ob`` rounded for a message when it is not even, else None."""
+    scale = np.linalg.norm(np.array(ob.matrix_world)[:3, :3], axis=0)
+    if scale.min() > 0 and scale.max() / scale.min() - 1.0 <= 1e-6:
+        return None
+    return tuple(round(float(v), 4) for v in scale)
+
+
+def scaled_follow_path_above(owner) -> tuple | None:
+    """(what follows, how, curve, its world scale) for the first Follow Path above the
+    channels of ``owner`` (an object or a pose bone) to an unevenly scaled curve: a Follow
+    Path constraint of the owner, of a parent bone, of its armature or of an object
+    above, or a parent Curve followed with Follow Path (Ctrl+P Follow Path, Path
+    Animation's Follow). Blender turns the follower along the curve inside the curve's
+    scale, which shears its axes: no rotation keys can then point them along a path.
+    None when there is no such Follow Path."""
+    chain = []
+    pb = owner if isinstance(owner, bpy.types.PoseBone) else None
+    if pb is not None:
+        while pb is not None:
+            chain.append((f"the bone {pb.name}", pb))
+            pb = pb.parent
+        ob = owner.id_data
+    else:
+        ob = owner
+    while ob is not None:
+        chain.append((f"'{ob.name}'", ob))
+        p = ob.parent
+        if p is not None and p.type == "CURVE" and ob.parent_type == "OBJECT" and p.data.use_path and (
+                p.data.use_path_follow):
+            scale = _uneven(p)
+            if scale is not None:
+                return f"'{ob.name}'", "its parent, with Path Animation's Follow on: Ctrl+P > Follow Path", p, scale
+        ob = p
+    for who, item in chain:
+        for c in active_constraints(item):
+            tgt = getattr(c, "target", None)
+            if c.type == "FOLLOW_PATH" and tgt is not None and tgt.type == "CURVE":
+                scale = _uneven(tgt)
+                if scale is not None:
+                    follow = ", Follow Curve on" if c.use_curve_follow else ""
+                    return who, f"its Follow Path constraint '{c.name}'{follow}", tgt, scale
+    return None
+
+
+def uneven_follow_path_message(name: str, cause: tuple) -> str:
+    """The refusal of orientation for ``name`` moved by ``scaled_follow_path_above``'s cause."""
+    who, how, curve, scale = cause
+    return (f"{name} cannot turn along the path: {who} follows the curve '{curve.name}' ({how}), which is scaled "
+            f"unevenly {scale}, and Blender turns what follows a curve inside the curve's scale, which shears the "
+            f"axes of {name}; apply the scale of '{curve.name}' (select it, Ctrl+A > Scale), or bake without "
+            "orientation")
 
 
 def _refuse_constraints(ob, frames) -> None:
