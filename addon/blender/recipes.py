@@ -266,7 +266,8 @@ def inputs_fingerprint(scene, ob, path_ob, opts) -> str:
     return _digest([span, scene_fps(scene) if uses_fps else None, *_path_parts(path_ob), *_target_parts(ob)])
 
 
-KEYS_V2 = "k2:"  # prefix of the current keys fingerprint (older recipes store the v1 digest)
+KEYS_V3 = "k3:"  # prefix of the current keys fingerprint
+KEYS_V2 = "k2:"  # prefix of the previous one (recipes stored before it hold the v1 digest)
 
 
 def _key_field(kp, attr: str, width: int, dtype) -> np.ndarray:
@@ -305,11 +306,49 @@ def _channel_parts(ob, channels: list[tuple[str, int]], f0: float, f1: float, ro
 
 
 def keys_fingerprint(ob, channels: list[tuple[str, int]], f0: float, f1: float, written=None) -> str:
-    """Fingerprint of what the keys of ``ob`` in [f0, f1] on ``channels`` play: frame and
-    value, interpolation, easing, handle types, and the handle positions and easing
-    parameters only where an interpolation in range uses them (Bezier; Back, Elastic),
-    so a bake's LINEAR keys cost one float read per channel (none with ``written``: {(data
-    path, index): ChannelKeys} just written, see ``_keys_in_range``). Starts with ``KEYS_V2``."""
+    """Fingerprint of what the keys of ``ob`` in [f0, f1] on ``channels`` play, key by key
+    only what its interpolation uses: frame, value and interpolation of every key; the
+    easing as Blender applies it (AUTO as the type's default) of eased keys (SINE ...
+    ELASTIC); Back's overshoot, Elastic's amplitude and period of those keys; the right
+    handle of a Bezier key and the left handle of a key after one (of a first Bezier key:
+    its extrapolation). Handle types, and easing on Constant, Linear or Bezier keys, play
+    nothing and are not hashed (an edit of them does not read as a hand edit). A bake's
+    LINEAR keys cost one enum read per channel (and no float read with ``written``:
+    {(data path, index): ChannelKeys} just written, see ``_keys_in_range``). Starts with
+    ``KEYS_V3``."""
+    from .easing import BACK, EASING_TYPES, ELASTIC, direction
+
+    bezier = bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items["BEZIER"].value
+    eased_types = np.array(sorted(EASING_TYPES.values()), np.uint8)
+
+    def rows(kp, co, inside):
+        interp_all = _key_field(kp, "interpolation", 1, np.uint8)
+        interp = interp_all[inside]
+        out = [co[inside], interp]
+        eased = np.isin(interp, eased_types)
+        if eased.any():
+            easing = _key_field(kp, "easing", 1, np.uint8)[inside]
+            out.append(np.where(eased, direction(interp, easing), 255).astype(np.uint8))
+            for kind, attrs in ((BACK, ("back",)), (ELASTIC, ("amplitude", "period"))):
+                used = interp == kind
+                if used.any():
+                    out += [np.where(used, _key_field(kp, a, 1, np.float32)[inside], 0).astype(np.float32)
+                            for a in attrs]
+        right = interp_all == bezier
+        left = np.concatenate([right[:1], right[:-1]])  # after a Bezier key; a first Bezier key extrapolates
+        if right[inside].any() or left[inside].any():
+            for a, used in (("handle_left", left), ("handle_right", right)):
+                out.append(np.where(used[:, None], _key_field(kp, a, 2, np.float32), 0).astype(np.float32)[inside])
+        return out
+
+    return KEYS_V3 + _digest(_channel_parts(ob, channels, f0, f1, rows, written))
+
+
+def _keys_fingerprint_v2(ob, channels: list[tuple[str, int]], f0: float, f1: float, written=None) -> str:
+    """The fingerprint recipes stored before ``KEYS_V3`` (``KEYS_V2``): frame and value,
+    interpolation, easing and handle types of every key in range, and the handle
+    positions and easing parameters of them all where an interpolation in range uses
+    them (Bezier; Back, Elastic), to compare files baked by earlier versions."""
     enum = bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items
     bezier = enum["BEZIER"].value
     params = (enum["BACK"].value, enum["ELASTIC"].value)
@@ -412,7 +451,10 @@ def recipe_keys(ob, recipe, written=None, fingerprint=None) -> str:
 
 
 def _keys_edited(ob, recipe) -> bool:
-    fingerprint = keys_fingerprint if recipe.keys.startswith(KEYS_V2) else _keys_fingerprint_v1
+    """Keys compared with the digest of the version that stored the recipe (v3, v2, v1)."""
+    stored = recipe.keys
+    fingerprint = (keys_fingerprint if stored.startswith(KEYS_V3) else
+                   _keys_fingerprint_v2 if stored.startswith(KEYS_V2) else _keys_fingerprint_v1)
     return recipe_keys(ob, recipe, fingerprint=fingerprint) != recipe.keys
 
 

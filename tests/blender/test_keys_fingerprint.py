@@ -1,6 +1,8 @@
 """The live-bake keys fingerprint (``recipes.keys_fingerprint``): every edit that changes
-what the keys play marks the bake EDITED, whatever the interpolation; recipes stored by
-earlier versions (the v1 digest) still read UP_TO_DATE until their keys are edited."""
+what the keys play marks the bake EDITED, whatever the interpolation, and an edit that
+plays nothing (easing or handle types of LINEAR keys, a handle no Bezier segment uses)
+does not; recipes stored by earlier versions (the v1 and v2 digests) still read
+UP_TO_DATE until their keys are edited."""
 
 from __future__ import annotations
 
@@ -8,10 +10,17 @@ import bpy
 import pytest
 
 from addon.blender import anim, recipes
-from tests.blender.test_live_bakes import _convoy, scene  # noqa: F401
+from tests.blender.scenes import convoy as _convoy
+from tests.blender.scenes import edit_road, prepare, select
+from tests.blender.test_ops_bake import FRAMES, bezier_path
 
 
-def _state(scene, ob):  # noqa: F811
+@pytest.fixture
+def scene(scene):
+    return prepare(scene, FRAMES)
+
+
+def _state(scene, ob):
     return recipes.state(scene, ob, ob.spline_motion_bakes[0])
 
 
@@ -25,17 +34,17 @@ def _store_digest(ob):
     r.keys = recipes.keys_fingerprint(ob, recipes.channels_of(r), r.frame_start, r.frame_end)
 
 
-def test_a_fresh_bake_is_up_to_date_and_stores_the_current_format(scene):  # noqa: F811
+def test_a_fresh_bake_is_up_to_date_and_stores_the_current_format(scene):
     _road, car, _van = _convoy(scene)
-    assert car.spline_motion_bakes[0].keys.startswith(recipes.KEYS_V2)
+    assert car.spline_motion_bakes[0].keys.startswith(recipes.KEYS_V3)
     assert _state(scene, car) == recipes.UP_TO_DATE
 
 
 @pytest.mark.parametrize("edit", [
-    "value", "frame", "interpolation", "easing on SINE", "handle type",
-    "Bezier handle", "Back's overshoot", "mute",
+    "value", "frame", "interpolation", "easing on SINE", "Bezier handle",
+    "left handle after a Bezier key", "Back's overshoot", "Elastic's period", "mute",
 ])
-def test_every_edit_that_changes_playback_marks_the_bake_edited(scene, edit):  # noqa: F811
+def test_every_edit_that_changes_playback_marks_the_bake_edited(scene, edit):
     _road, car, _van = _convoy(scene)
     kp = _key(car)
     if edit == "Bezier handle":  # make the key Bezier first: that alone is an edit ...
@@ -51,40 +60,110 @@ def test_every_edit_that_changes_playback_marks_the_bake_edited(scene, edit):  #
     elif edit == "easing on SINE":
         kp.interpolation = "SINE"
         _store_digest(car)
-        kp.easing = "EASE_IN"
+        kp.easing = "EASE_OUT"  # AUTO is ease in for SINE
     elif edit == "value":
         kp.co.y += 1e-3
     elif edit == "frame":
         kp.co.x += 0.25
     elif edit == "interpolation":
         kp.interpolation = "CONSTANT"
-    elif edit == "handle type":
-        kp.handle_left_type = "VECTOR"
+    elif edit == "left handle after a Bezier key":
+        _key(car, k=39).interpolation = "BEZIER"
+        kp.handle_left_type = "FREE"
+        _store_digest(car)
+        kp.handle_left.y -= 0.4
+    elif edit == "Elastic's period":
+        kp.interpolation = "ELASTIC"
+        _store_digest(car)
+        kp.period = 0.5
     elif edit == "mute":
         anim.channels(car).find("location", 0).mute = True
     assert _state(scene, car) == recipes.EDITED, edit
 
 
-def test_a_recipe_stored_by_an_earlier_version_reads_up_to_date_then_edited(scene):  # noqa: F811
+@pytest.mark.parametrize("edit", [
+    "easing", "handle types", "handle positions", "handle types before a Bezier key",
+    "easing of a Bezier key", "AUTO easing to its default on SINE", "Back's overshoot on SINE",
+    "handle types of a Bezier key",
+])
+def test_an_edit_that_plays_nothing_keeps_the_bake_up_to_date_and_following(scene, edit):
+    """The baked keys are LINEAR: their easing, handle types and handle positions play
+    nothing (Blender draws a straight line between them). Before, easing and handle-type
+    edits read EDITED, and Update Bakes then skipped the bake with a warning: it stopped
+    following its road."""
+    road, car, _van = _convoy(scene)
+    fc = anim.channels(car).find("location", 0)
+    kp = _key(car)
+    if edit == "easing":
+        for k in fc.keyframe_points:
+            k.easing = "EASE_IN_OUT"
+    elif edit == "handle types":
+        kp.handle_left_type, kp.handle_right_type = "VECTOR", "FREE"
+        _key(car, k=41).handle_left_type = "AUTO"
+        fc.update()
+    elif edit == "handle positions":
+        kp.handle_left_type = kp.handle_right_type = "FREE"
+        kp.handle_left.y += 2.0
+        kp.handle_right.x -= 0.3
+    elif edit == "handle types before a Bezier key":  # key 40 Bezier: its left handle plays nothing
+        kp.interpolation = "BEZIER"
+        _store_digest(car)
+        kp.handle_left_type = "FREE"
+        kp.handle_left.y += 2.0
+    elif edit == "easing of a Bezier key":
+        kp.interpolation = "BEZIER"
+        _store_digest(car)
+        kp.easing = "EASE_OUT"
+    elif edit == "AUTO easing to its default on SINE":  # AUTO is ease in for SINE
+        kp.interpolation = "SINE"
+        _store_digest(car)
+        kp.easing = "EASE_IN"
+    elif edit == "Back's overshoot on SINE":
+        kp.interpolation = "SINE"
+        _store_digest(car)
+        kp.back = 3.0
+    elif edit == "handle types of a Bezier key":  # Blender keeps the handles where they are
+        kp.interpolation = "BEZIER"
+        kp.handle_left_type = kp.handle_right_type = "FREE"
+        kp.handle_right.y += 0.3
+        fc.update()
+        _store_digest(car)
+        played = fc.evaluate(kp.co.x + 0.5)
+        kp.handle_left_type = kp.handle_right_type = "AUTO_CLAMPED"
+        fc.update()
+        assert fc.evaluate(kp.co.x + 0.5) == played
+    assert _state(scene, car) == recipes.UP_TO_DATE, edit
+    edit_road(road)
+    bpy.context.view_layer.update()
+    assert _state(scene, car) == recipes.CHANGED
+    r = car.spline_motion_bakes[0]
+    before = recipes.keys_fingerprint(car, recipes.channels_of(r), r.frame_start, r.frame_end)
+    assert bpy.ops.spline_motion.update_bakes() == {"FINISHED"}
+    r = car.spline_motion_bakes[0]
+    assert recipes.keys_fingerprint(car, recipes.channels_of(r), r.frame_start, r.frame_end) != before  # re-baked
+    assert _state(scene, car) == recipes.UP_TO_DATE
+
+
+@pytest.mark.parametrize("version", ["v1", "v2"])
+def test_a_recipe_stored_by_an_earlier_version_reads_up_to_date_then_edited(scene, version):
     _road, car, _van = _convoy(scene)
     r = car.spline_motion_bakes[0]
-    r.keys = recipes._keys_fingerprint_v1(car, recipes.channels_of(r), r.frame_start, r.frame_end)
-    assert not r.keys.startswith(recipes.KEYS_V2)
+    old = recipes._keys_fingerprint_v1 if version == "v1" else recipes._keys_fingerprint_v2
+    r.keys = old(car, recipes.channels_of(r), r.frame_start, r.frame_end)
+    assert r.keys.startswith(recipes.KEYS_V2) == (version == "v2")
+    assert not r.keys.startswith(recipes.KEYS_V3)
     assert _state(scene, car) == recipes.UP_TO_DATE
     _key(car, 1).co.y -= 0.5
     assert _state(scene, car) == recipes.EDITED
     assert bpy.ops.spline_motion.update_bakes(force=True) == {"FINISHED"}
-    assert car.spline_motion_bakes[0].keys.startswith(recipes.KEYS_V2)
+    assert car.spline_motion_bakes[0].keys.startswith(recipes.KEYS_V3)
     assert _state(scene, car) == recipes.UP_TO_DATE
 
 
 @pytest.mark.parametrize("case", ["every frame", "follow path, quaternion", "sparse keys", "keys kept outside"])
-def test_the_digest_a_bake_records_is_the_one_its_keys_read_back_give(scene, case):  # noqa: F811
+def test_the_digest_a_bake_records_is_the_one_its_keys_read_back_give(scene, case):
     """A bake records its keys' digest from the values it wrote (no read-back of co): it
     is the digest of the keys as Blender stores them, read back, bit for bit."""
-    from tests.blender.test_live_bakes import _select
-    from tests.blender.test_ops_bake import bezier_path
-
     road = bezier_path(scene)
     car = bpy.data.objects.new("Car", None)
     scene.collection.objects.link(car)
@@ -98,7 +177,7 @@ def test_the_digest_a_bake_records_is_the_one_its_keys_read_back_give(scene, cas
         for f in (scene.frame_start - 20, scene.frame_end + 20):
             car.location = (f, 0.0, 0.0)
             car.keyframe_insert("location", frame=f)
-    _select([car], road)
+    select([car], road)
     assert bpy.ops.spline_motion.bake_along_curve(**opts) == {"FINISHED"}
     r = car.spline_motion_bakes[0]
     read_back = recipes.keys_fingerprint(car, recipes.channels_of(r), r.frame_start, r.frame_end)
@@ -106,14 +185,11 @@ def test_the_digest_a_bake_records_is_the_one_its_keys_read_back_give(scene, cas
     assert _state(scene, car) == recipes.UP_TO_DATE
 
 
-def test_in_nla_tweak_mode_a_hand_edit_of_the_baked_keys_is_kept(scene):  # noqa: F811
+def test_in_nla_tweak_mode_a_hand_edit_of_the_baked_keys_is_kept(scene):
     """Baked in tweak mode on a strip at frame 101 (keys at action frames 1..50): the
     recipe's digest covers those keys, so a hand edit reads EDITED and Update Bakes keeps
     it (before, the digest looked at action frames 101..150, held no key, and an update
     would have overwritten the edit)."""
-    from tests.blender.test_live_bakes import _edit_road, _select
-    from tests.blender.test_ops_bake import bezier_path
-
     scene.frame_start, scene.frame_end = 101, 150
     road = bezier_path(scene)
     car = bpy.data.objects.new("Car", None)
@@ -125,7 +201,7 @@ def test_in_nla_tweak_mode_a_hand_edit_of_the_baked_keys_is_kept(scene):  # noqa
     ad.nla_tracks.new().strips.new("Drive", 101, ad.action).select = True
     ad.action = None
     ad.use_tweak_mode = True
-    _select([car], road)
+    select([car], road)
     assert bpy.ops.spline_motion.bake_along_curve() == {"FINISHED"}
     fc = anim.channels(car).find("location", 0)
     assert fc.keyframe_points[0].co[0] == 1.0 and fc.keyframe_points[-1].co[0] == 50.0
@@ -134,6 +210,6 @@ def test_in_nla_tweak_mode_a_hand_edit_of_the_baked_keys_is_kept(scene):  # noqa
     fc.update()
     edited = fc.keyframe_points[20].co.y
     assert _state(scene, car) == recipes.EDITED
-    _edit_road(road)
+    edit_road(road)
     assert bpy.ops.spline_motion.update_bakes() == {"FINISHED"}
     assert anim.channels(car).find("location", 0).keyframe_points[20].co.y == edited

@@ -14,10 +14,13 @@ import bpy
 import numpy as np
 import pytest
 
-import addon
 from addon.blender import cli, recipes
 from tests.blender.scene_state import scene_fingerprint
-from tests.blender.test_ops_bake import FRAMES, Arc, BezierOracle, bezier_path, figures, track
+from tests.blender.scenes import convoy as _convoy
+from tests.blender.scenes import edit_road as _edit_road
+from tests.blender.scenes import prepare
+from tests.blender.scenes import select as _select
+from tests.blender.test_ops_bake import FRAMES, Arc, BezierOracle, figures, track
 
 TOL = 1e-5  # of the path length: off the curve, and distance travelled by each frame
 STEP_TOL = 1e-4  # spread of the per-frame steps (uniform speed)
@@ -25,45 +28,7 @@ STEP_TOL = 1e-4  # spread of the per-frame steps (uniform speed)
 
 @pytest.fixture
 def scene(scene):
-    addon.register()
-    scene.frame_start, scene.frame_end = FRAMES
-    return scene
-
-
-def _select(objects, active):
-    for ob in bpy.context.view_layer.objects:
-        ob.select_set(False)
-    for ob in objects:
-        ob.select_set(True)
-    active.select_set(True)
-    bpy.context.view_layer.objects.active = active
-
-
-def _convoy(scene):
-    """A road, a car (an Empty) and a van parented to a rotated, scaled rig with Ctrl+P;
-    both baked along the road by the operator, as a user would."""
-    road = bezier_path(scene)
-    car = bpy.data.objects.new("Car", None)
-    scene.collection.objects.link(car)
-    bpy.ops.object.empty_add(location=(-2.0, 1.0, 0.5), rotation=(0.5, 0.1, -0.3))
-    rig = bpy.context.active_object
-    rig.name, rig.scale = "Rig", (1.3, 1.3, 1.3)
-    bpy.ops.mesh.primitive_cube_add(size=0.5, location=(3.0, 0.0, 0.0))
-    van = bpy.context.active_object
-    van.name = "Van"
-    _select([van], rig)
-    bpy.ops.object.parent_set(type="OBJECT")
-    _select([car, van], road)
-    assert bpy.ops.spline_motion.bake_along_curve() == {"FINISHED"}
-    return road, car, van
-
-
-def _edit_road(road, dx=1.0):
-    """Move a point of the road and both its handles (the road is re-shaped, not moved)."""
-    bp = road.data.splines[0].bezier_points[2]
-    bp.co.x += dx
-    bp.handle_left.x += 1.3 * dx
-    bp.handle_right.y -= 0.7 * dx
+    return prepare(scene, FRAMES)
 
 
 def _on_road(scene, road, *objects) -> list[tuple]:

@@ -13,8 +13,9 @@ import bpy
 import numpy as np
 import pytest
 
-import addon
 from addon.blender import anim
+from tests.blender.scenes import edit_road, prepare
+from tests.blender.scenes import select as _select
 from tests.blender.test_ops_bake import FRAMES, Arc, BezierOracle, bezier_path, project, track
 
 SPACING = 0.7
@@ -23,18 +24,7 @@ TOL = 1e-4  # path units (the road is ~25 long): distance off the path, error of
 
 @pytest.fixture
 def scene(scene):
-    addon.register()
-    scene.frame_start, scene.frame_end = FRAMES
-    return scene
-
-
-def _select(objects, active):
-    for ob in bpy.context.view_layer.objects:
-        ob.select_set(False)
-    for ob in objects:
-        ob.select_set(True)
-    active.select_set(True)
-    bpy.context.view_layer.objects.active = active
+    return prepare(scene, FRAMES)
 
 
 def _train(scene, n=3):
@@ -52,10 +42,7 @@ def _train(scene, n=3):
 
 
 def _edit_road(road):
-    bp = road.data.splines[0].bezier_points[2]
-    bp.co.x += 1.0
-    bp.handle_left.x += 1.3
-    bp.handle_right.y -= 0.7
+    edit_road(road)
     bpy.context.view_layer.update()
 
 
