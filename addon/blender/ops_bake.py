@@ -92,11 +92,11 @@ def _orientation_fn(path, opts, scene, path_ob):
 
 def plan_motion(context, scene, path_ob, opts):
     """Read the path and build the exact motion (no scene change): (PathMotion, Path)."""
-    from ..blender.read_curves import read_path
     from ..core.arclength import ArcLengthTable
+    from .hooked_paths import read_hooked_path
 
     f0, f1 = frame_range(scene, opts)
-    path = read_path(path_ob, spline_index=opts.spline_index, join=opts.join_splines)
+    path = read_hooked_path(path_ob, spline_index=opts.spline_index, join=opts.join_splines)
     try:
         table = ArcLengthTable(path.curve, tol=ARC_TOL)
     except ValueError as err:

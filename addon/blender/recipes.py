@@ -144,11 +144,11 @@ def _path_parts(path_ob) -> list:
     data = path_ob.data
     shaped = any(m.show_viewport for m in getattr(path_ob, "modifiers", ())) or getattr(data, "shape_keys", None)
     if shaped:  # what Blender makes of the data: read the evaluated path
-        from .read_curves import read_path
+        from .hooked_paths import read_hooked_path
 
         for i in range(len(data.curves) if path_ob.type == "CURVES" else len(data.splines)):
             try:
-                path = read_path(path_ob, spline_index=i)
+                path = read_hooked_path(path_ob, spline_index=i)
                 parts += [np.asarray(path.curve.control_points, np.float64).tobytes(), repr(path.tilt)]
             except SplineMotionError as err:
                 parts.append(str(err))
