@@ -18,6 +18,7 @@ from mathutils import Euler, Matrix, Quaternion
 
 import addon
 from addon.blender import anim
+from tests.blender import scenes
 from tests.blender.scene_state import _fcurve_bytes, scene_fingerprint
 
 KEY_FRAMES = (1, 21, 41, 61, 81)
@@ -45,32 +46,12 @@ def qangle(a, b) -> float:
 
 
 def make_rig(scene):
-    """The armature 'Rig' (translated, rotated, scaled) with Root -> Mid (connected) -> Tip."""
-    bpy.ops.object.armature_add(location=(1.0, -2.0, 0.5))
-    arm = bpy.context.active_object
-    arm.name = "Rig"
-    arm.rotation_euler = (0.3, -0.2, 0.7)
-    arm.scale = (1.5, 0.8, 1.2)
-    bpy.ops.object.mode_set(mode="EDIT")
-    eb = arm.data.edit_bones
-    root = eb[0]
-    root.name = "Root"
-    mid = eb.new("Mid")
-    mid.head, mid.tail = root.tail, (0.3, 0.0, 2.0)
-    mid.parent, mid.use_connect = root, True
-    tip = eb.new("Tip")
-    tip.head, tip.tail = (0.4, 0.1, 2.2), (0.4, 0.6, 2.9)
-    tip.parent = mid
-    bpy.ops.object.mode_set(mode="POSE")
-    pose = arm.pose.bones
-    for f, q in ((1, Quaternion()), (41, axis_quat((1, 0.2, 0), 40)), (81, axis_quat((0.2, 1, 0.3), -30))):
-        pose["Root"].rotation_quaternion = q
-        pose["Root"].keyframe_insert("rotation_quaternion", frame=f)
-    pose["Root"].keyframe_insert("scale", frame=1)
-    for f, loc in ((1, (0, 0, 0)), (81, (0.2, 0.1, -0.3))):  # the armature object moves too
-        arm.location = (1.0 + loc[0], -2.0 + loc[1], 0.5 + loc[2])
-        arm.keyframe_insert("location", frame=f)
-    return arm
+    """The armature 'Rig' (translated, rotated, scaled (1.5, 0.8, 1.2)) with Root -> Mid
+    (connected) -> Tip, Root keyed in rotation at 1, 41, 81 and in scale, the armature
+    object keyed in location at 1 and 81."""
+    return scenes.make_rig(scale=(1.5, 0.8, 1.2), root_keys=(
+        (1, Quaternion()), (41, axis_quat((1, 0.2, 0), 40)), (81, axis_quat((0.2, 1, 0.3), -30))),
+        move_frames=(1, 81), root_scale_key=True)
 
 
 def sign_flip_keys():
@@ -104,13 +85,8 @@ def key_tip(arm, mode="XZY"):
 
 
 def select_bones(arm, names):
-    """Select exactly ``names``: PoseBone.select from 5.0, Bone.select in 4.x."""
-    for pb in arm.pose.bones:
-        if "select" in pb.bl_rna.properties:
-            pb.select = pb.name in names
-        else:
-            pb.bone.select = pb.name in names
-    bpy.context.view_layer.update()
+    """Select exactly ``names`` (``scenes.select_bones``)."""
+    scenes.select_bones(arm, names, check=False)
 
 
 def fcurves(arm) -> dict:

@@ -19,6 +19,7 @@ from scipy.integrate import quad
 
 import addon
 from addon.blender import anim
+from tests.blender import scenes
 from tests.blender.scene_state import _curve_bytes, _fcurve_bytes, scene_fingerprint
 
 F0, F1 = 1, 60
@@ -44,50 +45,15 @@ def make_path(scale=(1.8, 0.9, 1.3)):
 
 def make_rig(scale=(1.3, 1.3, 1.3), moving=True, extra=False):
     """The armature 'Rig' (translated, rotated, scaled) with Root -> Mid (connected) ->
-    Tip, Root keyed in rotation and (``moving``) the armature object keyed in location;
-    ``extra`` adds a free bone 'Free' under Root. Left in Pose Mode."""
-    bpy.ops.object.armature_add(location=(1.0, -2.0, 0.5))
-    arm = bpy.context.active_object
-    arm.name = "Rig"
-    arm.rotation_euler = (0.3, -0.2, 0.7)
-    arm.scale = scale
-    bpy.ops.object.mode_set(mode="EDIT")
-    eb = arm.data.edit_bones
-    root = eb[0]
-    root.name = "Root"
-    mid = eb.new("Mid")
-    mid.head, mid.tail = root.tail, (0.3, 0.0, 2.0)
-    mid.parent, mid.use_connect = root, True
-    tip = eb.new("Tip")
-    tip.head, tip.tail = (0.4, 0.1, 2.2), (0.4, 0.6, 2.9)
-    tip.parent = mid
-    if extra:
-        free = eb.new("Free")
-        free.head, free.tail = (-0.5, 0.0, 0.5), (-0.5, 0.4, 0.9)
-        free.parent = root
-    bpy.ops.object.mode_set(mode="POSE")
-    pose = arm.pose.bones
-    for f, q in ((1, Quaternion()), (30, Quaternion((1, 0.2, 0), 0.7)), (60, Quaternion((0.2, 1, 0.3), -0.5))):
-        pose["Root"].rotation_quaternion = q
-        pose["Root"].keyframe_insert("rotation_quaternion", frame=f)
-    pose["Mid"].rotation_quaternion = Quaternion((0, 0, 1), 0.3)
-    pose["Mid"].keyframe_insert("rotation_quaternion", frame=1)
-    if moving:
-        for f, d in ((1, (0, 0, 0)), (60, (0.2, 0.1, -0.3))):
-            arm.location = (1.0 + d[0], -2.0 + d[1], 0.5 + d[2])
-            arm.keyframe_insert("location", frame=f)
-    return arm
+    Tip, Root keyed in rotation at 1, 30, 60, Mid at 1, and (``moving``) the armature
+    object keyed in location at 1 and 60; ``extra`` adds a free bone 'Free' under Root.
+    Left in Pose Mode."""
+    return scenes.make_rig(scale=scale, root_keys=(
+        (1, Quaternion()), (30, Quaternion((1, 0.2, 0), 0.7)), (60, Quaternion((0.2, 1, 0.3), -0.5))),
+        mid_key=Quaternion((0, 0, 1), 0.3), move_frames=(1, 60) if moving else None, extra=extra)
 
 
-def select_bones(arm, names):
-    """Select exactly ``names``: PoseBone.select from 5.0, Bone.select in 4.x."""
-    for pb in arm.pose.bones:
-        if "select" in pb.bl_rna.properties:
-            pb.select = pb.name in names
-        else:
-            pb.bone.select = pb.name in names
-    bpy.context.view_layer.update()
-    assert sorted(pb.name for pb in bpy.context.selected_pose_bones) == sorted(names)
+select_bones = scenes.select_bones
 
 
 def fingerprint(arm) -> tuple:
