@@ -8,8 +8,19 @@ import bpy
 import numpy as np
 import pytest
 
+import addon
 from addon.blender import anim
-from tests.blender.test_targets import bake, empty, off_path, played, polyline, scene, select  # noqa: F401
+from tests.blender.test_targets import FRAMES, bake, empty, off_path, played, polyline, select
+
+
+@pytest.fixture
+def scene(scene):
+    """Its own fixture (bpy 4.2 crashed at exit when a test module imported a fixture from another)."""
+    addon.register()
+    scene.frame_start, scene.frame_end = FRAMES
+    yield scene
+    addon.unregister()
+
 
 RANGE = (1, 100)
 
@@ -48,7 +59,7 @@ def baked_or_refused(ob, path) -> tuple[bool, float]:
 
 
 @pytest.fixture
-def long_scene(scene):  # noqa: F811
+def long_scene(scene):
     scene.frame_start, scene.frame_end = RANGE
     return scene
 
@@ -126,7 +137,7 @@ def _angle(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.arcsin(min(1.0, 0.5 * np.linalg.norm([d[2, 1] - d[1, 2], d[0, 2] - d[2, 0], d[1, 0] - d[0, 1]]))))
 
 
-def test_sparse_rotation_keys_stay_within_the_tolerance_up_to_the_last_frame(scene):  # noqa: F811
+def test_sparse_rotation_keys_stay_within_the_tolerance_up_to_the_last_frame(scene):
     """Truth: the same motion baked dense at 10x the frame rate over 10x the frames (the
     same seconds), compared with the sparse bake at every tenth of a frame."""
     scene.render.fps, scene.frame_start, scene.frame_end = 240, 1, 1491
@@ -183,7 +194,7 @@ def helix_ramp(twist: str):
     return path
 
 
-def axes(scene, ob, frames) -> np.ndarray:  # noqa: F811
+def axes(scene, ob, frames) -> np.ndarray:
     """Unit world columns (k, 3, 3) of ``ob`` at ``frames``."""
     out = []
     for f in frames:
@@ -193,7 +204,7 @@ def axes(scene, ob, frames) -> np.ndarray:  # noqa: F811
     return np.array(out)
 
 
-def test_z_up_twist_keeps_the_up_axis_up_on_a_spiral_ramp_as_follow_path_does(scene):  # noqa: F811
+def test_z_up_twist_keeps_the_up_axis_up_on_a_spiral_ramp_as_follow_path_does(scene):
     scene.frame_start, scene.frame_end = 1, 200
     path = helix_ramp("Z_UP")
     car = cube()
@@ -218,7 +229,7 @@ def test_z_up_twist_keeps_the_up_axis_up_on_a_spiral_ramp_as_follow_path_does(sc
     assert abs(up[:, 2].min() - theirs[:, 2, 2].min()) < 2e-3
 
 
-def test_minimum_twist_is_the_rotation_minimizing_frame_as_follow_path_plays_it(scene):  # noqa: F811
+def test_minimum_twist_is_the_rotation_minimizing_frame_as_follow_path_plays_it(scene):
     scene.frame_start, scene.frame_end = 1, 200
     path = helix_ramp("MINIMUM")
     car = cube()
@@ -232,7 +243,7 @@ def test_minimum_twist_is_the_rotation_minimizing_frame_as_follow_path_plays_it(
     assert abs(end_ours[2, 2] - end_theirs[2, 2]) < 5e-3
 
 
-def test_tangent_twist_is_refused_naming_it(scene):  # noqa: F811
+def test_tangent_twist_is_refused_naming_it(scene):
     path = helix_ramp("TANGENT")
     car = cube()
     with pytest.raises(RuntimeError, match="Twist Method .* is Tangent"):
@@ -243,7 +254,7 @@ def test_tangent_twist_is_refused_naming_it(scene):  # noqa: F811
 
 # ------------------------------------------------------------------ refusals worded for what they are
 @pytest.mark.parametrize("how", ["constraint", "ctrl_p_path_constraint"])
-def test_follow_path_to_a_scaled_curve_is_refused_naming_the_constraint_and_the_scale(scene, how):  # noqa: F811
+def test_follow_path_to_a_scaled_curve_is_refused_naming_the_constraint_and_the_scale(scene, how):
     bpy.ops.curve.primitive_bezier_curve_add(location=(1, 0, 0), rotation=(0, 0, 0.4))
     path = bpy.context.object
     path.scale = (2.0, 2.0, 2.0)
@@ -262,7 +273,7 @@ def test_follow_path_to_a_scaled_curve_is_refused_naming_the_constraint_and_the_
 
 
 @pytest.mark.parametrize("channel", ["delta_location", "delta_rotation_euler"])
-def test_keyed_delta_transforms_are_refused_saying_so(scene, channel):  # noqa: F811
+def test_keyed_delta_transforms_are_refused_saying_so(scene, channel):
     bpy.ops.curve.primitive_bezier_curve_add()
     path = bpy.context.object
     ob = cube()
@@ -274,7 +285,7 @@ def test_keyed_delta_transforms_are_refused_saying_so(scene, channel):  # noqa: 
     assert [fc.data_path for fc in anim.channels(ob)] == [channel] * 3  # nothing written
 
 
-def test_forward_and_up_on_one_axis_must_not_be_parallel(scene):  # noqa: F811
+def test_forward_and_up_on_one_axis_must_not_be_parallel(scene):
     bpy.ops.curve.primitive_bezier_curve_add()
     path = bpy.context.object
     ob = cube()
@@ -282,7 +293,7 @@ def test_forward_and_up_on_one_axis_must_not_be_parallel(scene):  # noqa: F811
         bake([ob], path, orientation="FOLLOW", forward_axis="POS_Z", up_axis="NEG_Z")
 
 
-def test_cli_bake_in_a_scene_without_the_objects_says_so(scene, tmp_path, capsys):  # noqa: F811
+def test_cli_bake_in_a_scene_without_the_objects_says_so(scene, tmp_path, capsys):
     from addon.blender import cli
 
     bpy.ops.curve.primitive_bezier_curve_add()
@@ -300,7 +311,7 @@ def test_cli_bake_in_a_scene_without_the_objects_says_so(scene, tmp_path, capsys
     assert not out.exists()
 
 
-def test_a_train_on_a_cyclic_path_without_loop_starts_together_and_ends_spaced(scene):  # noqa: F811
+def test_a_train_on_a_cyclic_path_without_loop_starts_together_and_ends_spaced(scene):
     """As the README says: on a cyclic path without Loop every car starts at the first
     point, and at the end they stand Spacing apart behind the leader, back at that point."""
     scene.frame_start, scene.frame_end = 1, 100
