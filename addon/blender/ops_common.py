@@ -81,8 +81,8 @@ def check_mode(context, what: str, modes=("OBJECT", "POSE")) -> None:
     if ob is None:
         raise SplineMotionError(f"{what} works in Object Mode (on objects) or Pose Mode (on bones), not in the "
                                 f"current mode ({mode.replace('_', ' ').title()}): switch to Object Mode first")
-    mode_name = ob.bl_rna.properties["mode"].enum_items[ob.mode].name if ob.mode in {
-        i.identifier for i in ob.bl_rna.properties["mode"].enum_items} else ob.mode.title()
+    item = ob.bl_rna.properties["mode"].enum_items.get(ob.mode)
+    mode_name = item.name if item is not None else ob.mode.title()
     if ob.type == "ARMATURE" and ob.mode == "EDIT" and "POSE" in modes:
         raise SplineMotionError(
             f"{what} works on bones in Pose Mode and on objects in Object Mode; '{ob.name}' is in Edit Mode, where "

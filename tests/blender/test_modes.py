@@ -100,3 +100,14 @@ def test_update_bakes_still_runs_in_edit_mode_of_the_path(scene):
     bpy.ops.object.mode_set(mode="EDIT")
     assert bpy.context.mode == "EDIT_CURVE"
     assert bpy.ops.spline_motion.update_bakes(force=True) == {"FINISHED"}
+
+
+def test_other_modes_name_the_mode_too(scene):
+    """Sculpt Mode on a keyed cube: refused, naming the mode by Blender's own name."""
+    ob = _keyed("MESH")
+    bpy.ops.object.mode_set(mode="SCULPT")
+    before = scene_fingerprint()
+    with pytest.raises(RuntimeError) as err:
+        bpy.ops.spline_motion.smooth_rotation()
+    assert "'Thing' is in Sculpt Mode" in str(err.value) and "switch to Object Mode" in str(err.value)
+    assert scene_fingerprint() == before and ob.mode == "SCULPT"
