@@ -49,7 +49,8 @@ class Path:
     source : a short description for messages, e.g. "Bezier spline 0 of 'Road'".
     kind : "BEZIER", "NURBS", "POLY" or "CATMULL_ROM" ("JOINED" for joined splines).
     samples : parameters (k,) of the points Blender evaluates for this spline in the
-        running Blender version, in order (its evaluated polyline).
+        running Blender version, in order (its evaluated polyline); the constructor also
+        takes a zero-argument function that makes them (called on first use).
     """
 
     def __init__(self, curve: PiecewiseBezier, tilt, radius, cyclic: bool, source: str, kind: str = "",
@@ -59,7 +60,7 @@ class Path:
         self.cyclic = cyclic
         self.source = source
         self.kind = kind
-        self.samples = np.zeros(0) if samples is None else samples
+        self._samples = np.zeros(0) if samples is None else samples
 
     def _scalar(self, name: str) -> PiecewiseBezier | None:
         value = self._scalars[name]
@@ -82,6 +83,17 @@ class Path:
     @radius.setter
     def radius(self, value) -> None:
         self._scalars["radius"] = value
+
+    @property
+    def samples(self) -> np.ndarray:
+        """Parameters (k,) of Blender's evaluated points (made on first use)."""
+        if callable(self._samples):
+            self._samples = self._samples()
+        return self._samples
+
+    @samples.setter
+    def samples(self, value) -> None:
+        self._samples = value
 
     def __repr__(self) -> str:
         return f"Path({self.source}, {self.kind}, {self.curve!r})"
@@ -117,6 +129,7 @@ class _Spline:
     tilt: np.ndarray | None = None
     radius: np.ndarray | None = None
     legacy: bool = True
+    bound: float = 0.0  # the largest |coordinate| of points and handles (set by ``_check``)
 
 
 # ---------------------------------------------------------------------- knots
@@ -196,10 +209,16 @@ def _samples(spl: _Spline) -> np.ndarray:
         return _nurbs_samples(spl)
     m = n if spl.cyclic else n - 1
     res = max(int(spl.resolution), 1)
-    steps = np.broadcast_to(np.arange(res) / res, (m, res))
+    steps = np.arange(res) / res
+    vec = spl.vector_segments
+    if vec is None or not vec.any():  # every segment sampled res times: no mask, one output array
+        params = np.empty(m * res + (0 if spl.cyclic else 1))
+        np.add(np.arange(m)[:, None], steps, out=params[: m * res].reshape(m, res))
+        if not spl.cyclic:
+            params[-1] = float(m)
+        return params
     keep = np.ones((m, res), dtype=bool)
-    if spl.vector_segments is not None:
-        keep[spl.vector_segments, 1:] = False
+    keep[vec, 1:] = False
     params = (np.arange(m)[:, None] + steps)[keep]
     if not spl.cyclic:
         params = np.concatenate([params, [float(m)]])
@@ -351,6 +370,8 @@ def _check(spl: _Spline) -> None:
         if arr is None:
             continue
         big = np.abs(arr).max()  # one pass when all is well (NaN fails both tests)
+        if what != "weight of point":
+            spl.bound = max(spl.bound, float(big))
         if big <= MAX_COORDINATE or (what == "weight of point" and np.isfinite(big)):
             continue
         bad = ~np.isfinite(arr.reshape(n, -1)).all(axis=1)
@@ -428,7 +449,11 @@ def _build(spl: _Spline, tilt_interp: int = 0, radius_interp: int = 0):
             return _build_nurbs(spl)
     except ValueError as exc:
         raise SplineMotionError(f"{spl.source}: {exc}") from None
-    _check_length(curve.control_points, spl)
+    if spl.kind == "BEZIER":  # the arrays the control points are made of (no copy of them)
+        m = spl.points.shape[0] - (0 if spl.cyclic else 1)
+        _check_length([spl.points, spl.right[:m], spl.left if spl.cyclic else spl.left[1:]], spl, spl.bound)
+    else:
+        _check_length([curve._ctrl.reshape(-1, 3)], spl)
 
     def scalar(values, interpolation):
         def build():
@@ -441,12 +466,17 @@ def _build(spl: _Spline, tilt_interp: int = 0, radius_interp: int = 0):
     return curve, scalar(spl.tilt, tilt_interp), scalar(spl.radius, radius_interp)
 
 
-def _check_length(ctrl: np.ndarray, spl: _Spline) -> None:
-    ctrl = ctrl.reshape(-1, 3)
+def _check_length(parts: list[np.ndarray], spl: _Spline, bound: float = 0.0) -> None:
+    """Refuse a path whose control points ``parts`` (arrays (k, 3), together all of them)
+    all sit at one place. ``bound``: a number >= every |coordinate| of ``parts`` (0: unknown)."""
+    if bound > 0:  # two points further apart than the tolerance at the bound settle it without a pass
+        tol, first = 1e-12 * (1.0 + bound), parts[0]
+        if max(np.abs(first[-1] - first[0]).max(), np.abs(first[len(first) // 2] - first[0]).max()) > tol:
+            return
     # per coordinate column (numpy's axis-0 reduction of an (n, 3) array is ~10x slower);
     # the largest |coordinate| is the larger of |min| and |max|: the same test as before
-    lo = np.array([ctrl[:, j].min() for j in range(3)])
-    hi = np.array([ctrl[:, j].max() for j in range(3)])
+    lo = np.array([min(a[:, j].min() for a in parts) for j in range(3)])
+    hi = np.array([max(a[:, j].max() for a in parts) for j in range(3)])
     if (hi - lo).max() <= 1e-12 * (1.0 + max(np.abs(lo).max(), np.abs(hi).max())):
         raise SplineMotionError(
             f"every point of {spl.source} is at the same place, so the path has zero length; move its points apart"
@@ -459,7 +489,7 @@ def _build_nurbs(spl: _Spline):
     try:
         # a NURBS is one point over its range only if all its control points are (its basis
         # functions are independent and each is nonzero there): check the n points, not the 4m
-        _check_length(spl.points, spl)
+        _check_length([spl.points], spl, spl.bound)
         breaks, ctrl, w = _nurbs_parts(spl.points, spl)
         curve = PiecewiseBezier(breaks, ctrl, w, cyclic=spl.cyclic)
     except ValueError as exc:
@@ -563,7 +593,7 @@ def read_path(ob, spline_index: int = 0, join: bool = False, depsgraph=None) -> 
             _apply_hook(spl, hook, starts[i])
         _to_world(spl, matrix)
         curve, tilt, radius = _build(spl, ti, ri)
-        parts.append((spl, curve, tilt, radius, _samples(spl)))
+        parts.append((spl, curve, tilt, radius, _Once(lambda spl=spl: _samples(spl))))
     if kind == "CURVE" and mods and not mesh_only and not (hooks and _has_volume(src.data)):
         _check_modifiers(src, ob, mods, indices, parts, read, count, matrix, hooks)
     if len(parts) == 1:
@@ -577,11 +607,17 @@ def read_path(ob, spline_index: int = 0, join: bool = False, depsgraph=None) -> 
 def _to_world(spl: _Spline, matrix: np.ndarray) -> None:
     """Apply the world matrix to the points and handles (exact: Bezier and NURBS are affine
     invariant, rational ones too)."""
-    lin, off = matrix[:3, :3], matrix[:3, 3]
-    spl.points = spl.points @ lin.T + off
+    lin_t, off = np.ascontiguousarray(matrix[:3, :3].T), matrix[:3, 3]
+
+    def world(x: np.ndarray) -> np.ndarray:
+        out = np.dot(x, lin_t)  # the same product (same bits) as x @ lin.T, without the strided operand
+        out += off
+        return out
+
+    spl.points = world(spl.points)
     if spl.left is not None:
-        spl.left = spl.left @ lin.T + off
-        spl.right = spl.right @ lin.T + off
+        spl.left = world(spl.left)
+        spl.right = world(spl.right)
 
 
 def _join(parts, name: str, what: str) -> Path:
@@ -602,6 +638,7 @@ def _join(parts, name: str, what: str) -> Path:
         scal[key] = None if any(c is None for c in chans) else _join_scalar(chans, curves)
     samples, shift = [], 0.0
     for (_, c, *_rest, s) in parts:
+        s = s()
         a, b = c.domain
         samples.append(s - a + shift if not samples else (s - a + shift)[1:])
         shift += b - a
@@ -732,6 +769,7 @@ def _check_modifiers(src, ob, mods, indices, parts, read, count, matrix, hooks=(
         else:
             starts = np.concatenate([[0], np.cumsum(counts)])
             for i, (_spl, curve, *_rest, s) in zip(indices, parts):
+                s = s()
                 ours = curve(s)
                 size = max(float(np.ptp(ours, axis=0).max()), 1e-9)
                 if np.abs(ours - verts[starts[i] : starts[i + 1]]).max() > 1e-4 * size:

@@ -18,18 +18,27 @@ class Bezier(PiecewiseBezier):
     """
 
     def __init__(self, points, handles_left, handles_right, cyclic: bool = False):
-        pts, scalar = as_points(points, "points", min_count=1 if cyclic else 2)
-        left, _ = as_points(handles_left, "handles_left")
-        right, _ = as_points(handles_right, "handles_right")
+        # the inputs are only read (copied once, into the control points), and checked once
+        pts, scalar = as_points(points, "points", min_count=1 if cyclic else 2, copy=False)
+        left, _ = as_points(handles_left, "handles_left", copy=False)
+        right, _ = as_points(handles_right, "handles_right", copy=False)
         if left.shape != pts.shape or right.shape != pts.shape:
             raise ValueError(
                 f"points {pts.shape}, handles_left {left.shape} and handles_right {right.shape} "
                 "must have the same shape"
             )
-        nxt = np.arange(1, pts.shape[0] + 1) % pts.shape[0]
-        m = pts.shape[0] if cyclic else pts.shape[0] - 1
-        ctrl = np.stack([pts[:m], right[:m], left[nxt[:m]], pts[nxt[:m]]], axis=1)
-        super().__init__(np.arange(m + 1, dtype=float), ctrl, cyclic=cyclic, scalar=scalar)
+        n, d = pts.shape
+        m = n if cyclic else n - 1
+        ctrl = np.empty((m, 4, d))
+        ctrl[:, 0] = pts[:m]
+        ctrl[:, 1] = right[:m]
+        ctrl[: n - 1, 2] = left[1:]
+        ctrl[: n - 1, 3] = pts[1:]
+        if cyclic:  # the closing segment n-1 -> 0
+            ctrl[n - 1, 2] = left[0]
+            ctrl[n - 1, 3] = pts[0]
+        # breakpoints 0, 1, ..., m: valid by construction (no check, no copy)
+        self._setup(np.arange(m + 1, dtype=float), ctrl, None, cyclic, scalar, "raise", spans=np.ones(m))
 
     @classmethod
     def from_control_points(cls, control_points) -> PiecewiseBezier:

@@ -160,17 +160,23 @@ class PiecewiseBezier:
                 raise ValueError("weights must be positive")
             if np.all(w == w.flat[0]):
                 w = None
+        self._setup(breaks, ctrl, w, cyclic, scalar, extrapolate)
+
+    def _setup(self, breaks: np.ndarray, ctrl: np.ndarray, w: np.ndarray | None, cyclic: bool, scalar: bool,
+               extrapolate: str, spans: np.ndarray | None = None) -> None:
+        """Set the fields from checked arrays the curve owns: breaks (m+1,), ctrl
+        (m, p+1, d), weights (m, p+1) or None (``spans``: np.diff(breaks) when known).
+        The monomial coefficients are made on first evaluation (``_coefficients``)."""
         self._breaks = breaks
         self._ctrl = ctrl
         self._weights = w
         self.cyclic = bool(cyclic)
-        self.scalar = bool(scalar) and d == 1
+        self.scalar = bool(scalar) and ctrl.shape[2] == 1
         self.extrapolate = extrapolate
-        self._inv_h = 1.0 / np.diff(breaks)
-        homog = ctrl if w is None else np.concatenate([ctrl * w[..., None], w[..., None]], axis=-1)
-        self._homog = homog
-        # Monomial coefficients, highest power first, each (m, D): Horner-ready.
-        self._coef = {0: monomial_coefficients(homog)[::-1]}
+        self._inv_h = 1.0 / (np.diff(breaks) if spans is None else spans)
+        self._homog = ctrl if w is None else np.concatenate([ctrl * w[..., None], w[..., None]], axis=-1)
+        # Monomial coefficients per derivative order, highest power first, each (m, D)
+        self._coef: dict[int, list[np.ndarray]] = {}
         self._tables: dict[int, np.ndarray] = {}
         self._inner = breaks[1:-1]
         self._finder: tuple | None = None
@@ -371,6 +377,9 @@ class PiecewiseBezier:
     def _coefficients(self, order: int) -> list[np.ndarray]:
         """Monomial coefficients (highest first) of the order-th u-derivative."""
         if order not in self._coef:
+            if order == 0:  # Horner-ready: made once, on first use (a read that only builds pays none)
+                self._coef[0] = monomial_coefficients(self._homog)[::-1]
+                return self._coef[0]
             prev = self._coefficients(order - 1)
             q = len(prev) - 1  # degree of the previous derivative
             self._coef[order] = [c * (q - k) for k, c in enumerate(prev[:-1])] if q > 0 else [prev[0] * 0.0]

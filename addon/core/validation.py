@@ -5,14 +5,16 @@ from __future__ import annotations
 import numpy as np
 
 
-def as_points(points, name: str = "points", min_count: int = 1) -> tuple[np.ndarray, bool]:
+def as_points(points, name: str = "points", min_count: int = 1, copy: bool = True) -> tuple[np.ndarray, bool]:
     """Return ``points`` as a float64 array (n, d) and whether the input was scalar.
 
     A 1-D array of n numbers is a scalar channel: it becomes (n, 1).
-    Raises ``ValueError`` for wrong shapes, too few points, NaN or infinities.
+    ``copy=False``: a float64 input array comes back itself (or a view of it), for a caller
+    that only reads it. Raises ``ValueError`` for wrong shapes, too few points, NaN or
+    infinities.
     """
     try:
-        arr = np.array(points, dtype=float)
+        arr = np.array(points, dtype=float) if copy else np.asarray(points, dtype=float)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name}: expected numbers, got {type(points).__name__} ({exc})") from None
     scalar = arr.ndim == 1
@@ -32,6 +34,8 @@ def as_points(points, name: str = "points", min_count: int = 1) -> tuple[np.ndar
 
 def check_finite(arr: np.ndarray, name: str) -> None:
     """Raise ``ValueError`` naming the first non-finite entry of ``arr``."""
+    if arr.dtype.kind == "f" and np.isfinite(np.add.reduce(arr, axis=None)):
+        return  # NaN or infinity anywhere makes the sum non-finite: one pass, no mask, when all is well
     bad = ~np.isfinite(arr)
     if bad.any():
         idx = tuple(int(i) for i in np.argwhere(bad)[0])
