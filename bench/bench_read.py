@@ -3,7 +3,9 @@
 Splines: ``read_path`` against a Python loop over points (both build the same core
 curves) and against the floor, the least work the read needs: the ``foreach_get`` of
 the point data (Bezier), plus core's Bezier extraction of the same NURBS (NURBS);
-the core construction of the curve from arrays is shown beside it. F-curves: a SINE
+the core construction of the curve from arrays is shown beside it, and for Bezier the
+least segment work (``foreach_get``, the world matrix, the (m, 4, 3) control points
+filled once) and read_path's stages on their own. F-curves: a SINE
 eased F-curve's values and slopes at 10,000 frames, vectorized, against the same keys
 with Bezier interpolation (the floor: the vectorized Bezier path) and against
 ``fcurve.evaluate`` per sample (what was done before); then Retime Motion (F-Curves
@@ -100,7 +102,7 @@ def _arrays_foreach(ob):
     return out
 
 
-RUNS = 7
+RUNS = 25  # rounds: a 10k read takes a few ms, and on a loaded machine 7 rounds left 2x of noise
 _HAS_FLOOR = "floor" in getattr(Row, "__dataclass_fields__", {})
 
 
@@ -139,6 +141,40 @@ def _nurbs_floor(ob):
     return bezier_extraction(knots, sp.order_u - 1, np.c_[co[:, :3] * co[:, 3:], co[:, 3:]])
 
 
+def _bezier_segments_floor(ob):
+    """The least work of a Bezier read: the ``foreach_get`` of its point data, the world
+    matrix on points and handles (three (n, 3) products), and the control points
+    (m, 4, 3) filled once from them (what every segment form needs)."""
+    co, tilt, radius, left, right = _arrays_foreach(ob)
+    mat = np.array(ob.matrix_world)
+    lin_t, off = np.ascontiguousarray(mat[:3, :3].T), mat[:3, 3]
+    pts, left, right = (np.dot(a.astype(float), lin_t) + off for a in (co, left, right))
+    m = len(pts) - 1
+    ctrl = np.empty((m, 4, 3))
+    ctrl[:, 0], ctrl[:, 1], ctrl[:, 2], ctrl[:, 3] = pts[:m], right[:m], left[1:], pts[1:]
+    return ctrl, tilt.astype(float), radius.astype(float)
+
+
+def _read_stages(ob) -> dict:
+    """read_path's stages on their own: {name: function} (each starts from Blender)."""
+    from addon.blender import read_curves as rc
+
+    sp = ob.data.splines[0]
+    mat = np.array(ob.matrix_world)
+
+    def world():
+        spl = rc._read_legacy(sp, 0, ob.name)
+        rc._to_world(spl, mat)
+        return spl
+
+    spl = world()
+    return {
+        "BEZIER  stage: read (foreach_get, float64, vector handles)": lambda: rc._read_legacy(sp, 0, ob.name),
+        "BEZIER  stage: read + world matrix": world,
+        "BEZIER  stage: build (checks, Bezier, zero-length test)": lambda: rc._build(spl),
+    }
+
+
 def _spline_rows() -> list[Row]:
     from addon.blender.read_curves import _read_legacy, read_path
     from addon.core import Bezier
@@ -161,6 +197,9 @@ def _spline_rows() -> list[Row]:
         else:
             cases[f"{kind} core: Bezier(points, handles) from arrays"] = lambda spl=spl: Bezier(spl.points, spl.left,
                                                                                                  spl.right)
+            least = f"{kind} least segments: foreach_get + world matrix + control points"
+            cases[least] = lambda ob=ob: _bezier_segments_floor(ob)
+            cases.update(_read_stages(ob))
         times = _best(cases)
         if kind == "BEZIER":
             times[floor] = times[f"{kind} point data only: foreach_get"]
@@ -171,8 +210,11 @@ def _spline_rows() -> list[Row]:
         rows.append(_row(SECTION, f"{kind} read_path (foreach_get)", times[f"{kind} read_path (foreach_get)"],
                          (base, loop), floor, points=N, segments=fast.n_segments, max_diff=diff))
         for name, sec in times.items():
-            if "core:" in name:
+            if "core:" in name or "least" in name or "stage:" in name:
                 rows.append(_row(SECTION, name, sec, floor=floor))
+        if kind == "BEZIER":  # read_path against the least segment work too
+            rows.append(_row(SECTION, f"{kind} read_path against the least segments", times[f"{kind} read_path "
+                             "(foreach_get)"], floor=least))
         base = f"{kind} point data only: python loop"
         loop = best_time(lambda ob=ob: _arrays_loop(ob), 3)
         rows.append(Row(SECTION, base, loop))

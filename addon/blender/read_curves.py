@@ -681,6 +681,8 @@ def _path_modifiers(ob, mods, matrix: np.ndarray, depsgraph) -> tuple[list[_Hook
     """(hooks that move the control points, True when the other modifiers only build or
     change the mesh made from the path). Refuses, naming it, a modifier whose effect on
     the path cannot be read exactly."""
+    if not mods:  # nothing to look at (and no depsgraph to ask for)
+        return [], False
     pre_end = 0
     for k, m in enumerate(mods):
         if m.type not in _DEFORM_ONLY:
