@@ -25,7 +25,7 @@ from math import radians
 
 import numpy as np
 
-from .quaternion import cumulative_product, from_matrix, make_continuous, multiply, rotate, to_matrix
+from .quaternion import from_matrix, multiply, rotate, to_matrix
 from .validation import as_parameters, check_finite
 
 __all__ = [
@@ -194,10 +194,30 @@ def rotation_minimizing_frames(points, tangents, normal=None, up=(0.0, 0.0, 1.0)
         raise ValueError(f"tangents: zero tangent at sample {int(np.argmax(tn == 0))}; give a direction there")
     n0 = _initial_normal(t[0], up if normal is None else normal)
     f0 = _frame_quaternion(t[0], n0)
+    return np.ascontiguousarray(_frame_rows(x, t, f0).T)
+
+
+def _frame_rows(x: np.ndarray, t: np.ndarray, f0: np.ndarray) -> np.ndarray:
+    """``rotation_minimizing_frames`` of points x and unit tangents t (n, 3) from the first
+    frame f0 (4,), as rows (4, n): ``make_continuous(cumulative_product(...))`` in the row
+    layout (the same products, norms and sums in the same order: the same bits)."""
     xr, tr = np.ascontiguousarray(x.T), np.ascontiguousarray(t.T)
     tiny2 = (1e-13 * max(float(np.sqrt(np.einsum("ij,ij->i", x, x)).max()), 1e-300)) ** 2
-    rho = _reflection_rows(xr[:, :-1], tr[:, :-1], xr[:, 1:], tr[:, 1:], tiny2)[0].T
-    return make_continuous(cumulative_product(np.concatenate([f0[None], rho])))
+    q = np.empty((4, x.shape[0]))
+    q[:, 0] = f0
+    q[:, 1:] = _reflection_rows(xr[:, :-1], tr[:, :-1], xr[:, 1:], tr[:, 1:], tiny2)[0]
+    n, shift = q.shape[1], 1
+    while shift < n:  # the prefix scan of quaternion.cumulative_product, renormalized each pass
+        q[:, shift:] = _qmul_rows(q[:, shift:], q[:, :-shift])
+        q /= np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+        shift *= 2
+    # quaternion.make_continuous: the sign nearest the previous one
+    flips = np.empty(n, dtype=bool)
+    flips[0] = False
+    np.less(q[0, 1:] * q[0, :-1] + q[1, 1:] * q[1, :-1] + q[2, 1:] * q[2, :-1] + q[3, 1:] * q[3, :-1], 0,
+            out=flips[1:])
+    q *= 1.0 - 2.0 * (np.cumsum(flips) & 1)
+    return q
 
 
 def _tilt_values(tilt, t: np.ndarray) -> np.ndarray:
@@ -469,7 +489,8 @@ class PathOrientation:
     def quaternions(self, t, speed=None) -> np.ndarray:
         """Object rotations (..., 4) at path parameters t (``speed`` for banking)."""
         t = as_parameters(t)
-        roll = self.roll(t, speed).ravel()
+        # no tilt, no banking: the roll is 0 at every t, so one column of the same sums serves all
+        roll = self.roll(t, speed).ravel() if self.tilt is not None or self._lateral is not None else np.zeros(1)
         base = self.frames._quaternion_rows(t.ravel())
         if self.up_mode == "world":
             base = self._world_up(base.T).T

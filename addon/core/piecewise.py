@@ -425,19 +425,10 @@ class PiecewiseBezier:
                 return point
         shape, tl, tr, _ = self._prepare(t, extrapolate)
         n = tl.size
-        bounds = self._sorted_bounds(tl)
         table = self._table(0)
         dim = self.dim
         out = np.empty((n, dim))
-        for i in range(0, n, _BLOCK):
-            if bounds is None:
-                pick = _gather(self._find(tl[i : i + _BLOCK]))
-            else:  # sorted: each segment's values repeated over its run (no gathers)
-                lo, hi = np.searchsorted(bounds, [i, min(i + _BLOCK, n) - 1], side="right") - 1
-                runs = np.diff(np.clip(bounds[lo : hi + 2], i, i + _BLOCK))
-
-                def pick(values, lo=lo, hi=hi, runs=runs):
-                    return np.repeat(values[lo : hi + 1], runs)
+        for i, pick in self._blocks(tl):
             u = tr[i : i + _BLOCK] - pick(self._breaks)
             u *= pick(self._inv_h)
             o = out[i : i + _BLOCK]
@@ -449,6 +440,23 @@ class PiecewiseBezier:
                 for j in range(dim):
                     np.divide(_horner(table[:, j], pick, u), w, out=o[:, j])
         return out.reshape(shape + (dim,))
+
+    def _blocks(self, tl: np.ndarray):
+        """(start, pick) per block of _BLOCK parameters of the flat tl (inside the domain):
+        ``pick`` maps a per-segment row (m,) to its values at the block's parameters (a
+        gather; for sorted tl, each segment's values repeated over its run)."""
+        n = tl.size
+        bounds = self._sorted_bounds(tl)
+        for i in range(0, n, _BLOCK):
+            if bounds is None:
+                yield i, _gather(self._find(tl[i : i + _BLOCK]))
+                continue
+            lo, hi = np.searchsorted(bounds, [i, min(i + _BLOCK, n) - 1], side="right") - 1
+            runs = np.diff(np.clip(bounds[lo : hi + 2], i, i + _BLOCK))
+
+            def pick(values, lo=lo, hi=hi, runs=runs):
+                return np.repeat(values[lo : hi + 1], runs)
+            yield i, pick
 
     def _evaluate_number(self, t: float, extrapolate: str | None) -> np.ndarray | None:
         """``evaluate`` of one Python number in plain float arithmetic (the same IEEE
@@ -527,26 +535,26 @@ class PiecewiseBezier:
         (polynomial curves: one Horner pass carries the derivative along)."""
         if self._weights is not None:
             return self.evaluate(t), self.evaluate_derivative(t)
-        seg, u, outside = self._locate(t, None)
+        shape, tl, tr, outside = self._prepare(t, None)
         table = self._table(0)
-        flat_seg, flat_u = seg.ravel(), u.ravel()
-        p = np.empty((flat_u.size, table.shape[1]))
+        p = np.empty((tl.size, table.shape[1]))
         d = np.empty_like(p)
-        for i in range(0, flat_u.size, _BLOCK):
-            s, uu = flat_seg[i : i + _BLOCK], flat_u[i : i + _BLOCK]
-            inv_h = self._inv_h[s]
+        for i, pick in self._blocks(tl):  # as ``evaluate``: sorted t takes no gathers
+            inv_h = pick(self._inv_h)
+            uu = tr[i : i + _BLOCK] - pick(self._breaks)
+            uu *= inv_h
             for j in range(table.shape[1]):
-                pj = table[0, j][s]
+                pj = pick(table[0, j])
                 dj = np.zeros_like(pj)
                 for row in table[1:, j]:
                     dj *= uu
                     dj += pj
                     pj *= uu
-                    pj += row[s]
+                    pj += pick(row)
                 dj *= inv_h
                 p[i : i + _BLOCK, j] = pj
                 d[i : i + _BLOCK, j] = dj
-        p, d = p.reshape(u.shape + (-1,)), d.reshape(u.shape + (-1,))
+        p, d = p.reshape(shape + (-1,)), d.reshape(shape + (-1,))
         if outside is not None and outside.any():
             d[outside] = 0.0
         return p, d
