@@ -124,18 +124,37 @@ def _reflection_rows(x0: np.ndarray, t0: np.ndarray, x1: np.ndarray, t1: np.ndar
     With v1 = x1 - x0 and v2 = t1 - t_L (t_L: t0 reflected in the plane normal to v1),
     the two reflections' product is (-v2.v1, v2 x v1) / (|v1| |v2|): normalized once.
     """
-    v1 = x1 - x0
-    c1 = v1[0] * v1[0] + v1[1] * v1[1] + v1[2] * v1[2]
+    # each sum and product as written, in that order, into a few preallocated rows (out=)
+    tmp = np.empty(x0.shape[-1])
+
+    def dot(a, b, out):  # a[0] b[0] + a[1] b[1] + a[2] b[2]
+        np.multiply(a[0], b[0], out=out)
+        for j in (1, 2):
+            np.multiply(a[j], b[j], out=tmp)
+            out += tmp
+        return out
+
+    v1 = np.subtract(x1, x0)
+    c1 = dot(v1, v1, np.empty_like(tmp))
     ok = c1 > tiny2
-    k = 2.0 * (v1[0] * t0[0] + v1[1] * t0[1] + v1[2] * t0[2]) / np.where(ok, c1, 1.0)
-    v2 = t1 - t0 + k * v1
-    q = np.array([-(v2[0] * v1[0] + v2[1] * v1[1] + v2[2] * v1[2]),
-                  v2[1] * v1[2] - v2[2] * v1[1],
-                  v2[2] * v1[0] - v2[0] * v1[2],
-                  v2[0] * v1[1] - v2[1] * v1[0]])
-    c2 = v2[0] * v2[0] + v2[1] * v2[1] + v2[2] * v2[2]
+    k = dot(v1, t0, np.empty_like(tmp))
+    k *= 2.0
+    k /= np.where(ok, c1, 1.0)
+    v2 = np.subtract(t1, t0)
+    v2 += k * v1
+    q = np.empty((4, tmp.size))
+    dot(v2, v1, q[0])
+    np.negative(q[0], out=q[0])
+    for row, (a, b) in enumerate(((1, 2), (2, 0), (0, 1)), start=1):  # v2 x v1
+        np.multiply(v2[a], v1[b], out=q[row])
+        np.multiply(v2[b], v1[a], out=tmp)
+        q[row] -= tmp
+    c2 = dot(v2, v2, k)  # k is no longer needed
     ok &= c2 > 1e-24
-    norm = np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    norm = dot(q, q, c2)  # q0^2 + q1^2 + q2^2, then + q3^2
+    np.multiply(q[3], q[3], out=tmp)
+    norm += tmp
+    np.sqrt(norm, out=norm)
     q /= np.where(ok, norm, 1.0)
     if not ok.all():
         bad = np.flatnonzero(~ok)
