@@ -19,8 +19,9 @@ set beside the floor: the same 60,006 keys written with ``keyframe_points.add`` 
 ``foreach_set("co")`` per channel alone, and the least a dense bake writes (that, plus
 LINEAR interpolation and Blender's automatic handles). The machine is shared and noisy:
 ``nla.bake``, the operator and the floors are timed in interleaved rounds in one process
-and each ratio is of the best times (wall; the CPU times are given beside). Needs the
-bpy module.
+and each ratio is of the best times (wall; the CPU times are given beside). The compute
+stage is then split by function (each alone, this thread's CPU time, best of rounds).
+Needs the bpy module.
 """
 
 from __future__ import annotations
@@ -215,6 +216,51 @@ def _follow_path_baker(bpy, scene, road):
     return nla_bake, fp
 
 
+COMPUTE_SECTION = "bake 10k frames: compute by function"
+COMPUTE_RUNS = 15
+
+
+def _compute_rows(ctx, scene, mover, road, opts) -> list[Row]:
+    """The compute stage by function, each alone on the same data, this thread's CPU time
+    (best of interleaved rounds): where the compute's milliseconds go."""
+    from addon.blender import ops_bake, targets
+    from addon.blender.read_curves import read_path
+    from addon.core.arclength import ArcLengthTable
+
+    from .timing import best_of
+
+    frames = np.arange(scene.frame_start, scene.frame_end + 1, dtype=float)
+    motion, path = ops_bake.plan_motion(ctx, scene, road, opts)
+    dist = motion.distances(frames)
+    t = motion.parameters(frames)
+    world = motion.curve(t)
+    rot = motion.orientation(frames, t)
+    target = targets.read_targets(ctx, scene, [mover], frames)[mover]
+    chan_q = target.channel_quaternions(rot)
+    whole = "compute stage (plan_bake less read_targets)"
+    cases = {
+        "plan_bake": lambda: ops_bake.plan_bake(ctx, scene, [mover], road, opts),
+        "read_targets": lambda: targets.read_targets(ctx, scene, [mover], frames),
+        "read_path (the 7-point road)": lambda: read_path(road),
+        "ArcLengthTable (tol 1e-10)": lambda: ArcLengthTable(path.curve, tol=ops_bake.ARC_TOL),
+        "path_orientation init (RMF on the grid)": lambda: ops_bake._orientation_fn(path, opts, scene, road),
+        "distances (speed profile)": lambda: motion.distances(frames),
+        "arc-length inverse t(s), 10k targets": lambda: motion.table.t(dist),
+        "positions curve(t)": lambda: motion.curve(t),
+        "orientation quaternions (RMF step, roll, axes)": lambda: motion.orientation(frames, t),
+        "target.location (world to channels)": lambda: target.location(world),
+        "channel_quaternions (world to channel rotation)": lambda: target.channel_quaternions(rot),
+        "rotation_values (continuous Euler)": lambda: target.rotation_values(chan_q),
+    }
+    best = best_of(cases, runs=COMPUTE_RUNS, clock=time.thread_time)
+    total = best.pop("plan_bake") - best.pop("read_targets")
+    rows = [Row(COMPUTE_SECTION, whole, total, extra={"clock": "thread CPU", "runs": COMPUTE_RUNS})]
+    rows += [Row(COMPUTE_SECTION, f"  {name}", sec, baseline=whole) for name, sec in best.items()]
+    rows.append(Row(COMPUTE_SECTION, "  rest (keys, checks, glue; total less the parts)",
+                    max(total - sum(best.values()), 0.0), baseline=whole))
+    return rows
+
+
 def run() -> list[Row]:
     import bpy
 
@@ -254,6 +300,7 @@ def run() -> list[Row]:
         c_stage["plan_bake"] = c_stage["plan_bake"] - c_stage["read_targets"]  # compute without read_targets
         t_stage = {name: float(c[0]) for name, c in c_stage.items()}
         t_loc = best_time(lambda: ops_bake.run_bake(ctx, scene, [mover], road, opts_loc), repeat=3)
+        compute_rows = _compute_rows(ctx, scene, mover, road, opts)
 
         ours()
         ours_acc = _accuracy(road, _key_values(mover, "location", 3))
@@ -311,7 +358,7 @@ def run() -> list[Row]:
         Row(SECTION, "Spline Motion bake_along_curve, location only", t_loc, baseline=base,
             extra={"x_faster_than_nla_bake": t_nla / t_loc}),
     ]
-    return rows
+    return rows + compute_rows
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -85,6 +85,19 @@ def local_axes(forward: str = "Y", up: str = "Z") -> np.ndarray:
     return np.stack([f, u, np.cross(f, u)])
 
 
+_LOCAL_Q: dict[tuple[str, str], np.ndarray] = {}
+
+
+def _local_quaternion(forward: str, up: str) -> np.ndarray:
+    """``from_matrix(local_axes(forward, up))`` (4,), made once per axis pair (read-only)."""
+    key = (forward, up)
+    if key not in _LOCAL_Q:
+        q = from_matrix(local_axes(forward, up))
+        q.setflags(write=False)
+        _LOCAL_Q[key] = q
+    return _LOCAL_Q[key]
+
+
 def _unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     n = np.linalg.norm(v, axis=-1)
     return v / np.where(n > 0, n, 1.0)[..., None], n
@@ -433,7 +446,7 @@ class PathOrientation:
         if not gravity > 0:
             raise ValueError(f"gravity must be positive, got {gravity}")
         self.local = local_axes(forward, up)
-        self._local_q = from_matrix(self.local)
+        self._local_q = _local_quaternion(forward, up)
         self.frames = PathFrames(curve, up=world_up, samples=samples)
         self.up_mode = up_mode
         self.tilt = tilt
