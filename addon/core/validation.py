@@ -34,8 +34,6 @@ def as_points(points, name: str = "points", min_count: int = 1, copy: bool = Tru
 
 def check_finite(arr: np.ndarray, name: str) -> None:
     """Raise ``ValueError`` naming the first non-finite entry of ``arr``."""
-    if arr.dtype.kind == "f" and np.isfinite(np.add.reduce(arr, axis=None)):
-        return  # NaN or infinity anywhere makes the sum non-finite: one pass, no mask, when all is well
     bad = ~np.isfinite(arr)
     if bad.any():
         idx = tuple(int(i) for i in np.argwhere(bad)[0])
