@@ -25,7 +25,7 @@ from math import radians
 
 import numpy as np
 
-from .quaternion import cumulative_product, from_matrix, make_continuous, multiply, rotate, to_matrix
+from .quaternion import from_matrix, multiply, rotate, to_matrix
 from .validation import as_parameters, check_finite
 
 __all__ = [
@@ -85,6 +85,19 @@ def local_axes(forward: str = "Y", up: str = "Z") -> np.ndarray:
     return np.stack([f, u, np.cross(f, u)])
 
 
+_LOCAL_Q: dict[tuple[str, str], np.ndarray] = {}
+
+
+def _local_quaternion(forward: str, up: str) -> np.ndarray:
+    """``from_matrix(local_axes(forward, up))`` (4,), made once per axis pair (read-only)."""
+    key = (forward, up)
+    if key not in _LOCAL_Q:
+        q = from_matrix(local_axes(forward, up))
+        q.setflags(write=False)
+        _LOCAL_Q[key] = q
+    return _LOCAL_Q[key]
+
+
 def _unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     n = np.linalg.norm(v, axis=-1)
     return v / np.where(n > 0, n, 1.0)[..., None], n
@@ -124,18 +137,37 @@ def _reflection_rows(x0: np.ndarray, t0: np.ndarray, x1: np.ndarray, t1: np.ndar
     With v1 = x1 - x0 and v2 = t1 - t_L (t_L: t0 reflected in the plane normal to v1),
     the two reflections' product is (-v2.v1, v2 x v1) / (|v1| |v2|): normalized once.
     """
-    v1 = x1 - x0
-    c1 = v1[0] * v1[0] + v1[1] * v1[1] + v1[2] * v1[2]
+    # each sum and product as written, in that order, into a few preallocated rows (out=)
+    tmp = np.empty(x0.shape[-1])
+
+    def dot(a, b, out):  # a[0] b[0] + a[1] b[1] + a[2] b[2]
+        np.multiply(a[0], b[0], out=out)
+        for j in (1, 2):
+            np.multiply(a[j], b[j], out=tmp)
+            out += tmp
+        return out
+
+    v1 = np.subtract(x1, x0)
+    c1 = dot(v1, v1, np.empty_like(tmp))
     ok = c1 > tiny2
-    k = 2.0 * (v1[0] * t0[0] + v1[1] * t0[1] + v1[2] * t0[2]) / np.where(ok, c1, 1.0)
-    v2 = t1 - t0 + k * v1
-    q = np.array([-(v2[0] * v1[0] + v2[1] * v1[1] + v2[2] * v1[2]),
-                  v2[1] * v1[2] - v2[2] * v1[1],
-                  v2[2] * v1[0] - v2[0] * v1[2],
-                  v2[0] * v1[1] - v2[1] * v1[0]])
-    c2 = v2[0] * v2[0] + v2[1] * v2[1] + v2[2] * v2[2]
+    k = dot(v1, t0, np.empty_like(tmp))
+    k *= 2.0
+    k /= np.where(ok, c1, 1.0)
+    v2 = np.subtract(t1, t0)
+    v2 += k * v1
+    q = np.empty((4, tmp.size))
+    dot(v2, v1, q[0])
+    np.negative(q[0], out=q[0])
+    for row, (a, b) in enumerate(((1, 2), (2, 0), (0, 1)), start=1):  # v2 x v1
+        np.multiply(v2[a], v1[b], out=q[row])
+        np.multiply(v2[b], v1[a], out=tmp)
+        q[row] -= tmp
+    c2 = dot(v2, v2, k)  # k is no longer needed
     ok &= c2 > 1e-24
-    norm = np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    norm = dot(q, q, c2)  # q0^2 + q1^2 + q2^2, then + q3^2
+    np.multiply(q[3], q[3], out=tmp)
+    norm += tmp
+    np.sqrt(norm, out=norm)
     q /= np.where(ok, norm, 1.0)
     if not ok.all():
         bad = np.flatnonzero(~ok)
@@ -194,10 +226,30 @@ def rotation_minimizing_frames(points, tangents, normal=None, up=(0.0, 0.0, 1.0)
         raise ValueError(f"tangents: zero tangent at sample {int(np.argmax(tn == 0))}; give a direction there")
     n0 = _initial_normal(t[0], up if normal is None else normal)
     f0 = _frame_quaternion(t[0], n0)
+    return np.ascontiguousarray(_frame_rows(x, t, f0).T)
+
+
+def _frame_rows(x: np.ndarray, t: np.ndarray, f0: np.ndarray) -> np.ndarray:
+    """``rotation_minimizing_frames`` of points x and unit tangents t (n, 3) from the first
+    frame f0 (4,), as rows (4, n): ``make_continuous(cumulative_product(...))`` in the row
+    layout (the same products, norms and sums in the same order: the same bits)."""
     xr, tr = np.ascontiguousarray(x.T), np.ascontiguousarray(t.T)
     tiny2 = (1e-13 * max(float(np.sqrt(np.einsum("ij,ij->i", x, x)).max()), 1e-300)) ** 2
-    rho = _reflection_rows(xr[:, :-1], tr[:, :-1], xr[:, 1:], tr[:, 1:], tiny2)[0].T
-    return make_continuous(cumulative_product(np.concatenate([f0[None], rho])))
+    q = np.empty((4, x.shape[0]))
+    q[:, 0] = f0
+    q[:, 1:] = _reflection_rows(xr[:, :-1], tr[:, :-1], xr[:, 1:], tr[:, 1:], tiny2)[0]
+    n, shift = q.shape[1], 1
+    while shift < n:  # the prefix scan of quaternion.cumulative_product, renormalized each pass
+        q[:, shift:] = _qmul_rows(q[:, shift:], q[:, :-shift])
+        q /= np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+        shift *= 2
+    # quaternion.make_continuous: the sign nearest the previous one
+    flips = np.empty(n, dtype=bool)
+    flips[0] = False
+    np.less(q[0, 1:] * q[0, :-1] + q[1, 1:] * q[1, :-1] + q[2, 1:] * q[2, :-1] + q[3, 1:] * q[3, :-1], 0,
+            out=flips[1:])
+    q *= 1.0 - 2.0 * (np.cumsum(flips) & 1)
+    return q
 
 
 def _tilt_values(tilt, t: np.ndarray) -> np.ndarray:
@@ -394,7 +446,7 @@ class PathOrientation:
         if not gravity > 0:
             raise ValueError(f"gravity must be positive, got {gravity}")
         self.local = local_axes(forward, up)
-        self._local_q = from_matrix(self.local)
+        self._local_q = _local_quaternion(forward, up)
         self.frames = PathFrames(curve, up=world_up, samples=samples)
         self.up_mode = up_mode
         self.tilt = tilt
@@ -469,7 +521,8 @@ class PathOrientation:
     def quaternions(self, t, speed=None) -> np.ndarray:
         """Object rotations (..., 4) at path parameters t (``speed`` for banking)."""
         t = as_parameters(t)
-        roll = self.roll(t, speed).ravel()
+        # no tilt, no banking: the roll is 0 at every t, so one column of the same sums serves all
+        roll = self.roll(t, speed).ravel() if self.tilt is not None or self._lateral is not None else np.zeros(1)
         base = self.frames._quaternion_rows(t.ravel())
         if self.up_mode == "world":
             base = self._world_up(base.T).T
