@@ -33,6 +33,8 @@ _MAX_PANELS = 1 << 16  # panels in a table at most: beyond, accept the pending o
 _STALL_RATIO = 16.0  # a halving that shrinks the relative error estimate less than this much stalls
 _NOISE_REL = 1e-6  # a stalled panel is accepted as noise-limited only below this relative error
 _NOISE_COUNT = 16  # ... and only when at least this many panels stall at the same level
+_PINCH_REACH = 1e-2  # a minimum of |C'|^2 this close to a segment end (either side) may pinch it
+_PEAK_GRID = np.linspace(0.0, 1.0, 9)  # where a segment's largest |C'|^2 is sampled
 _SLACK = 1e-12  # relative excess of s (or t) beyond its range that is clamped, not rejected
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(_GL_ORDER)
@@ -217,9 +219,14 @@ class _BezierKernel:
         return (per_node @ _GL_W) / (w2 if np.ndim(w2) == 0 else w2[:, 0])
 
     def dips(self) -> tuple[np.ndarray, np.ndarray]:
-        """Segment index and parameter t of each deep interior minimum of |dC/du|^2 (cusps
-        and near-cusps, where the speed is below 1e-3 of the segment's end speeds); panel
-        edges there keep the speed's kink at a panel boundary, where quadrature converges."""
+        """Segment index and parameter t of each deep minimum of |dC/du|^2: cusps and
+        near-cusps inside segments (the speed below 1e-3 of the segment's largest), and
+        pinched ends (a minimum within 1e-2 of an end, on either side of it, with the end's
+        speed below 1e-2 of the largest but above the rounding noise; an exact zero there,
+        coincident control points, is a smooth stop). Panel edges there, graded towards
+        them, keep the speed's structure (sqrt(a u^2 + b), b tiny) at panel boundaries,
+        where quadrature converges: Gauss nodes see nothing of a kink or a pinch within a
+        panel's outer 2 %, so a panel and its halves would miss it alike."""
         q = self.num  # (m, K+1) ascending
         k = q.shape[1] - 1
         if k < 2:
@@ -240,13 +247,14 @@ class _BezierKernel:
             roots = np.linalg.eigvals(comp)
         real = np.abs(roots.imag) <= 1e-9
         u = roots.real
-        inside = real & (u > 1e-9) & (u < 1 - 1e-9)
-        rows, cols = np.nonzero(inside)
+        rows, cols = np.nonzero(real & (u > -_PINCH_REACH) & (u < 1 + _PINCH_REACH))
         seg_r, u_r = seg[rows], u[rows, cols]
+        inside = (u_r > 1e-9) & (u_r < 1 - 1e-9)
+        u_r = np.where(inside, u_r, np.clip(np.round(u_r), 0.0, 1.0))  # a pinched end: the end itself
         q_at = np.polynomial.polynomial.polyval(u_r, q[seg_r].T, tensor=False)
-        ends = np.maximum(q[seg_r].sum(axis=1), q[seg_r, 0])  # q(1), q(0)
-        # speed below 1e-3 of the faster end (the slower one may be a stop: coincident points)
-        deep = q_at <= 1e-6 * np.maximum(ends, 0.0)
+        # the segment's largest |C'|^2, from a few samples (its ends among them)
+        peak = np.maximum(np.polynomial.polynomial.polyval(_PEAK_GRID, q[seg_r].T).max(axis=1), 0.0)
+        deep = np.where(inside, q_at <= 1e-6 * peak, (q_at <= 1e-4 * peak) & (q_at > self.q_err[seg_r]))
         return seg_r[deep], self.breaks[seg_r[deep]] + u_r[deep] * self.h[seg_r[deep]]
 
     def panel_data(self, lo, width, seg):
