@@ -40,20 +40,20 @@ _LN2 = np.log(2.0)
 
 
 def _cos(x):
-    return np.cos(x.astype(np.float64)).astype(f32)
+    return np.cos(x.astype(np.float64)).astype(x.dtype)
 
 
 def _sin(x):
-    return np.sin(x.astype(np.float64)).astype(f32)
+    return np.sin(x.astype(np.float64)).astype(x.dtype)
 
 
 def _exp2(x):
-    return np.exp2(x.astype(np.float64)).astype(f32)
+    return np.exp2(x.astype(np.float64)).astype(x.dtype)
 
 
 def _asin(x):
     with np.errstate(invalid="ignore"):
-        return np.arcsin(x.astype(np.float64)).astype(f32)
+        return np.arcsin(x.astype(np.float64)).astype(x.dtype)
 
 
 def _sqrt(x):
@@ -267,24 +267,23 @@ def _groups(kind: np.ndarray, easing: np.ndarray):
         yield int(c) // 4, int(c) % 4, code == c
 
 
-def _as32(*arrays):
-    return [np.asarray(a, dtype=f32) for a in arrays]
-
-
-def ease(kind, easing, time, begin, change, duration, back, amplitude, period) -> np.ndarray:
+def ease(kind, easing, time, begin, change, duration, back, amplitude, period, dtype=f32) -> np.ndarray:
     """Eased values (float32), each as ``BLI_easing_*`` gives them in Blender.
 
     Every argument is an array of one shape (or broadcasts to it): ``kind`` the
     interpolation value, ``easing`` the easing value, ``time`` the frame minus the
     segment's first key frame, ``begin`` its value, ``change`` the next key's value
     minus it, ``duration`` the frames between them (> 0), and the first key's
-    ``back``, ``amplitude`` and ``period``. All arithmetic is float32 as in Blender.
+    ``back``, ``amplitude`` and ``period``. All arithmetic is float32 as in Blender;
+    ``dtype=np.float64`` computes the same formulas in float64 (the curve Blender's
+    float32 values lie on).
     """
     kind, easing = np.broadcast_arrays(np.asarray(kind), np.asarray(easing))
     shape = np.broadcast_shapes(kind.shape, np.shape(time))
     kind, easing = np.broadcast_to(kind, shape).ravel(), np.broadcast_to(easing, shape).ravel()
-    args = [np.broadcast_to(a, shape).ravel() for a in _as32(time, begin, change, duration, back, amplitude, period)]
-    out = np.zeros(kind.size, f32)
+    args = [np.broadcast_to(np.asarray(a, dtype=dtype), shape).ravel()
+            for a in (time, begin, change, duration, back, amplitude, period)]
+    out = np.zeros(kind.size, dtype)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for k, e, m in _groups(kind, easing):
             out[m] = _one(k, e, *(a[m] for a in args))
@@ -336,15 +335,16 @@ def _slope_one(kind, e, t, c, d, back, amplitude, period):
         return np.where(t <= dh, first, second)
     if kind == CIRC:
         with np.errstate(divide="ignore", invalid="ignore"):
+            # 1 - v^2 as (1 - |v|)(1 + |v|) from the time to the singular end: exact near it
             if e == EASE_IN:
-                g = c * u / np.sqrt(1.0 - u * u)
+                g = c * u / np.sqrt((d - t) / d * (1.0 + u))
             elif e == EASE_OUT:
                 w = u - 1.0
-                g = -c * w / np.sqrt(1.0 - w * w)
+                g = -c * w / np.sqrt(u * (1.0 - w))
             else:
                 w = 2.0 * u
                 v = np.where(w < 1.0, w, w - 2.0)
-                g = np.where(w < 1.0, 1.0, -1.0) * c * v / np.sqrt(1.0 - v * v)
+                g = np.where(w < 1.0, 1.0, -1.0) * c * v / np.sqrt(np.abs(d - 2.0 * t) / d * (1.0 + np.abs(v)))
         return np.where(np.isfinite(g), g, 0.0) / d
     if kind == BACK:
         s = back
@@ -436,3 +436,15 @@ def kinks(kind, easing, change, duration, amplitude, period) -> np.ndarray:
     out[:, 2] = np.where(blend & io, (d + ts) / 2.0, out[:, 2])
     inside = (out > 0) & (out < d[:, None])
     return np.where(inside, out, np.nan)
+
+
+def singular_times(kind, easing, duration) -> np.ndarray:
+    """Times (m,) after each segment's first key (float64, NaN where none) where its eased
+    value's slope is infinite, like 1 / sqrt(distance): CIRC's end (ease in), start (ease
+    out) or middle (ease in-out, from both sides). Arguments per segment (m,), as for
+    ``ease``; a quadrature there needs a change of variable."""
+    kind = np.asarray(kind)
+    e = direction(kind, easing)
+    d = np.asarray(duration, dtype=float)
+    at = np.where(e == EASE_IN, d, np.where(e == EASE_OUT, 0.0, 0.5 * d))
+    return np.where(kind == CIRC, at, np.nan)

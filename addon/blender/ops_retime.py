@@ -51,8 +51,15 @@ FCURVE_ARC_TOL = 1e-7
 
 class _FCurvePath:
     """The world-space path that the location F-curves of ``owner`` (an object or a pose
-    bone) trace, over frames, with the speed protocol of ``ArcLengthTable`` (domain,
-    breakpoints, speed). Needs a static parent chain (a fixed basis-to-world map)."""
+    bone) trace, with the speed protocol of ``ArcLengthTable`` (domain, breakpoints, speed):
+    the continuous curve Blender's values lie on (``FCurveEvaluator``, ``continuous``).
+    Needs a static parent chain (a fixed basis-to-world map).
+
+    Its parameter is the frame, except between breakpoints next to a frame where a channel's
+    slope is infinite (Circ easing, like 1 / sqrt(distance)): there frame = lo + W sin^2(pi
+    x / 2) at x = (parameter - lo) / W, whose slope vanishes at both ends, so the speed in the
+    parameter is smooth and quadrature converges. Parameter and frame agree at every
+    breakpoint (the keys among them)."""
 
     cyclic = False
 
@@ -64,20 +71,49 @@ class _FCurvePath:
         self.evals = channel_evaluators(owner.id_data, owner.path_from_id("location"), 3)
         self.domain = (float(frames[0]), float(frames[-1]))
         # the keys, and where eased segments change formula (bounces, the middle of ease in-out)
-        self.breakpoints = np.unique(np.concatenate([np.asarray(frames, dtype=float),
-                                                     *(e.breakpoints for e in self.evals)]))
+        b = np.unique(np.concatenate([np.asarray(frames, dtype=float), *(e.breakpoints for e in self.evals)]))
+        self.breakpoints = b
+        singular = np.unique(np.concatenate([e.singular_frames for e in self.evals]))
+        mapped = np.isin(b[:-1], singular) | np.isin(b[1:], singular)
+        self._lo, self._hi = b[:-1][mapped], b[1:][mapped]
+
+    def frames(self, t, ends: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """Frames at parameters t (float64, t's shape) and d frame / d parameter; ``ends``
+        keeps x that far inside the mapped pieces (where the speed's limit is finite but the
+        slope infinite)."""
+        t = np.asarray(t, dtype=float)
+        f, df = t.copy(), np.ones_like(t)
+        if self._lo.size == 0:
+            return f, df
+        j = np.clip(np.searchsorted(self._lo, t, side="right") - 1, 0, self._lo.size - 1)
+        lo, hi = self._lo[j], self._hi[j]
+        inside = (t >= lo) & (t <= hi)
+        w = hi - lo
+        x = np.clip((t - lo) / w, ends, 1.0 - ends)
+        half = 0.5 * np.pi * x
+        # from the nearer end: the distance to a singular end keeps its relative precision
+        near = np.where(x <= 0.5, lo + w * np.sin(half) ** 2, hi - w * np.cos(half) ** 2)
+        f = np.where(inside, near, f)
+        df = np.where(inside, 0.5 * np.pi * np.sin(np.pi * x), df)
+        return f, df
 
     def __call__(self, t) -> np.ndarray:
         t = np.asarray(t, dtype=float)
-        local = np.stack([e(t) for e in self.evals], axis=-1)
+        f, _ = self.frames(t)
+        local = np.stack([e(f, continuous=True) for e in self.evals], axis=-1)
         return to_world(self.owner, local.reshape(-1, 3), self.parent[None]).reshape(t.shape + (3,))
 
     def derivative(self, t) -> np.ndarray:
-        t = np.asarray(t, dtype=float)
-        return np.stack([e.derivative(t) for e in self.evals], axis=-1) @ self.parent[:3, :3].T
+        """d position / d parameter (world)."""
+        f, df = self.frames(t, ends=_MAPPED_ENDS)
+        d = np.stack([e.derivative(f, continuous=True) for e in self.evals], axis=-1) * df[..., None]
+        return d @ self.parent[:3, :3].T
 
     def speed(self, t) -> np.ndarray:
         return np.linalg.norm(self.derivative(t), axis=-1)
+
+
+_MAPPED_ENDS = 1e-4  # the speed at a mapped piece's end is taken this far inside (relative 1e-8 off its limit)
 
 
 HOLD_TOL = 1e-9  # relative to the size of the motion: consecutive keys this close are a hold
@@ -202,12 +238,11 @@ def _plan(scene, owner, opts):
     if not table.length > 0:
         raise SplineMotionError(f"{name} does not move between its location keys: nothing to re-time")
     unmeasured = []
-    if opts.path_source == "FCURVES" and not table.converged:  # e.g. Circ easing: infinite speed at its keys
+    if opts.path_source == "FCURVES" and not table.converged:  # e.g. dense jerky Bezier keys: float32 noise
         unmeasured = _warning(opts, f"{name}: the length of its F-curve path could not be measured to the "
-                              "tolerance (its speed is too rough to integrate: Circ easing's is infinite at the keys; "
-                              "Back, Bounce, Elastic, or float32 noise), so the re-timed speed may be off by more "
-                              "than the tolerance (0.2% for Circ Ease In, measured); the Catmull-Rom path (Through "
-                              "Keys) is exact")
+                              f"tolerance ({FCURVE_ARC_TOL:g} relative): its speed, from Blender's float32 "
+                              "evaluation of the keys, is too noisy to integrate closer, so the re-timed speed may "
+                              "be off by a little more than that; the Catmull-Rom path (Through Keys) is exact")
     s_edge = table.s(key_param[edges])
     s_edge[0], s_edge[-1] = 0.0, table.length
     s_edge = np.maximum.accumulate(s_edge)

@@ -24,7 +24,7 @@ import numpy as np
 from ..core.euler import from_euler
 from ..core.quaternion import from_axis_angle
 from .anim import channels
-from .easing import EASING_TYPES, ease, ease_slope, kinks
+from .easing import CIRC, EASING_TYPES, ease, ease_slope, kinks, singular_times
 from .errors import SplineMotionError
 
 _IPO = {item.identifier: item.value for item in bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items}
@@ -136,6 +136,13 @@ class FCurveEvaluator:
     Blender's float32 arithmetic (their slopes analytically, ``easing.ease_slope``).
     F-curves with active
     modifiers are refused (their effect is not reproduced).
+
+    ``continuous=True`` (for measuring the curve, e.g. its arc length) gives instead the
+    continuous curve that Blender's values lie on: frames in float64 and no snapping to a
+    key within 1e-4 frames (Blender gives the key's value there: near Circ's infinite
+    slope that skips 0.3 % of a segment), slopes of the segment containing each frame, and
+    Circ segments in float64 (float32 resolves their value near the infinite slope only
+    to about 3e-4 of the change).
     """
 
     def __init__(self, fcurve):
@@ -203,6 +210,17 @@ class FCurveEvaluator:
         return np.unique(np.concatenate([frames, inner[np.isfinite(inner)]]))
 
     @property
+    def singular_frames(self) -> np.ndarray:
+        """Frames (k,) increasing where the slope is infinite, like 1 / sqrt(distance) (Circ
+        easing: ``easing.singular_times``); among ``breakpoints``."""
+        if self.n < 2 or not self._eased.any():
+            return np.zeros(0)
+        seg = np.flatnonzero(self._eased)
+        x0 = self.co[seg, 0].astype(float)
+        at = singular_times(self.ipo[seg], self.easing[seg], self.co[seg + 1, 0].astype(float) - x0)
+        return np.unique((x0 + at)[np.isfinite(at)])
+
+    @property
     def values(self) -> np.ndarray:
         """Key values (n,)."""
         return self.co[:, 1].astype(float)
@@ -233,13 +251,14 @@ class FCurveEvaluator:
         dx = (x - t).astype(np.float32)
         return (y - out_slope * dx).astype(np.float32)
 
-    def _locate(self, t: np.ndarray):
-        """(segment index, exact key index or -1) for frames strictly inside the keys."""
+    def _locate(self, t: np.ndarray, snap: float = BINARYSEARCH_THRESH):
+        """(segment index, exact key index or -1) for frames strictly inside the keys; a frame
+        within ``snap`` of a key is at the key."""
         x = self.co[:, 0]
         nearest = np.clip(np.searchsorted(x, t), 1, self.n - 1)
         left_closer = np.abs(t - x[nearest - 1]) <= np.abs(x[nearest] - t)
         key = np.where(left_closer, nearest - 1, nearest)
-        exact = np.abs(t.astype(np.float64) - x[key]) <= BINARYSEARCH_THRESH
+        exact = np.abs(t.astype(np.float64) - x[key]) <= snap
         seg = np.clip(np.searchsorted(x, t, side="right") - 1, 0, self.n - 2)
         return seg, np.where(exact, key, -1)
 
@@ -254,7 +273,7 @@ class FCurveEvaluator:
         u, ok = solve_cubic(c0, c1, c2, c3)
         return u, ok, qx, qy
 
-    def _evaluate(self, t: np.ndarray, derivative: bool) -> np.ndarray:
+    def _evaluate(self, t: np.ndarray, derivative: bool, continuous: bool = False) -> np.ndarray:
         out = np.zeros(t.shape, np.float64)
         before = t <= self.co[0, 0]
         after = ~before & (t >= self.co[-1, 0])
@@ -266,7 +285,7 @@ class FCurveEvaluator:
         if not inside.any():
             return out
         ti = t[inside]
-        seg, key = self._locate(ti)
+        seg, key = self._locate(ti, 0.0 if continuous else BINARYSEARCH_THRESH)
         res = np.zeros(ti.shape, np.float64)
         exact = key >= 0
         if not derivative:
@@ -301,12 +320,13 @@ class FCurveEvaluator:
                 res[bez] = np.where(ok, _berekeny(qy, u), 0.0)
         eased = todo & ~const & ~lin & (ipo != BEZIER)
         if eased.any():
-            res[eased] = self._easing(seg[eased], ti[eased], derivative)
+            res[eased] = self._easing(seg[eased], ti[eased], derivative, continuous)
         out[inside] = res
         return out
 
-    def _easing(self, seg: np.ndarray, t: np.ndarray, derivative: bool) -> np.ndarray:
-        """Eased segments (SINE ... ELASTIC), vectorized as Blender computes them (``easing``)."""
+    def _easing(self, seg: np.ndarray, t: np.ndarray, derivative: bool, continuous: bool = False) -> np.ndarray:
+        """Eased segments (SINE ... ELASTIC), vectorized as Blender computes them (``easing``);
+        ``continuous``: Circ in float64 at the float64 frames ``t``."""
         known = self._eased[seg]
         res = np.zeros(t.shape, np.float64)
         if not known.all():  # an interpolation this code does not know: Blender's own value (and slope)
@@ -318,30 +338,41 @@ class FCurveEvaluator:
             return res
         seg, t = seg[known], t[known]
         x0, y0 = self.co[seg, 0], self.co[seg, 1]
+        if continuous:  # the differences of float32 keys exactly
+            x0, y0 = x0.astype(np.float64), y0.astype(np.float64)
         duration = self.co[seg + 1, 0] - x0
         change = self.co[seg + 1, 1] - y0
         params = (self.back[seg], self.amplitude[seg], self.period[seg])
         kind, easing = self.ipo[seg], self.easing[seg]
         if derivative:
             res[known] = ease_slope(kind, easing, t.astype(np.float64) - x0, change, duration, *params)
-        else:
-            res[known] = ease(kind, easing, (t - x0).astype(np.float32), y0, change, duration, *params)
+            return res
+        res[known] = ease(kind, easing, (t - x0).astype(np.float32), y0, change, duration, *params)
+        wide = (kind == CIRC) if continuous else None
+        if wide is not None and wide.any():
+            sub = np.flatnonzero(known)[wide]
+            res[sub] = ease(kind[wide], easing[wide], t[wide] - x0[wide], y0[wide], change[wide], duration[wide],
+                            *(p[wide] for p in params), dtype=np.float64)
         return res
 
     # ------------------------------------------------------------------ public
-    def __call__(self, frames) -> np.ndarray:
-        """Values at ``frames`` (any shape), as ``fcurve.evaluate(frame)`` gives them."""
+    def __call__(self, frames, continuous: bool = False) -> np.ndarray:
+        """Values at ``frames`` (any shape), as ``fcurve.evaluate(frame)`` gives them (or the
+        continuous curve they lie on: see the class)."""
         t = np.asarray(frames, dtype=np.float64)
         if not np.isfinite(t).all():
             raise ValueError("frames must be finite numbers")
-        return self._evaluate(t.astype(np.float32).ravel(), False).reshape(t.shape)
+        t32 = t.ravel() if continuous else t.astype(np.float32).ravel()
+        return self._evaluate(t32, False, continuous).reshape(t.shape)
 
-    def derivative(self, frames) -> np.ndarray:
-        """d value / d frame at ``frames`` (any shape); at a key, the slope leaving it."""
+    def derivative(self, frames, continuous: bool = False) -> np.ndarray:
+        """d value / d frame at ``frames`` (any shape); at a key, the slope leaving it (within
+        1e-4 frames of it too, unless ``continuous``: see the class)."""
         t = np.asarray(frames, dtype=np.float64)
         if not np.isfinite(t).all():
             raise ValueError("frames must be finite numbers")
-        return self._evaluate(t.astype(np.float32).ravel(), True).reshape(t.shape)
+        t32 = t.ravel() if continuous else t.astype(np.float32).ravel()
+        return self._evaluate(t32, True, continuous).reshape(t.shape)
 
 
 def _berekeny(qy: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -390,11 +421,12 @@ class StaticChannel:
         self.value = float(value)
         self.co = np.zeros((0, 2), np.float32)
         self.breakpoints = np.zeros(0)
+        self.singular_frames = np.zeros(0)
 
-    def __call__(self, frames) -> np.ndarray:
+    def __call__(self, frames, continuous: bool = False) -> np.ndarray:
         return np.full(np.shape(frames), self.value)
 
-    def derivative(self, frames) -> np.ndarray:
+    def derivative(self, frames, continuous: bool = False) -> np.ndarray:
         return np.zeros(np.shape(frames))
 
 

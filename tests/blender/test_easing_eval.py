@@ -232,15 +232,17 @@ def test_retime_on_sine_keys_as_before(scene, monkeypatch):
     assert err_new <= err_old + 1e-6 * length
 
 
-def test_a_circ_eased_f_curve_path_retime_warns_that_its_length_is_not_met(capfd):
-    """Circ easing's speed is infinite at its keys: the F-Curves path's arc length cannot
-    be integrated to the tolerance (a straight path of keys with Circ Ease In measured
-    0.18% short, review). The retime says so in a WARNING instead of staying silent."""
+def test_a_circ_eased_f_curve_path_retime_no_longer_warns(capfd):
+    """Circ easing's speed is infinite at its keys: the F-Curves path's arc length used not
+    to converge (a straight path of keys with Circ Ease In measured 0.18% short, review) and
+    the retime warned. It is integrated with a change of variable now (test_retime_circ.py):
+    no warning, and the length is the polyline's (every channel eases the same way)."""
     bpy.ops.wm.read_factory_settings(use_empty=True)
     addon.register()
     ob = bpy.data.objects.new("M", None)
     bpy.context.scene.collection.objects.link(ob)
-    for f, p in [(1, (0, 0, 0)), (30, (5, 2, 0)), (60, (6, 8, 1)), (100, (0, 10, 3))]:
+    keys = [(1, (0, 0, 0)), (30, (5, 2, 0)), (60, (6, 8, 1)), (100, (0, 10, 3))]
+    for f, p in keys:
         ob.location = p
         ob.keyframe_insert("location", frame=f)
     for fc in channels(ob):
@@ -252,4 +254,6 @@ def test_a_circ_eased_f_curve_path_retime_warns_that_its_length_is_not_met(capfd
     capfd.readouterr()
     assert bpy.ops.spline_motion.retime_motion(path_source="FCURVES", keep_holds=False) == {"FINISHED"}
     out = capfd.readouterr().out
-    assert "could not be measured to the tolerance" in out and "Warning" in out, out
+    assert "could not be measured to the tolerance" not in out and "Warning" not in out, out
+    truth = np.linalg.norm(np.diff(np.array([p for _, p in keys], float), axis=0), axis=1).sum()
+    assert float(out.split("length ")[1].split(" ")[0]) == pytest.approx(truth, abs=6e-5)  # 18.1828
