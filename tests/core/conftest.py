@@ -28,7 +28,7 @@ if _PACKAGE:
 
 # Hypothesis draws its examples from a seed fixed by each test (profile "ci", the default),
 # so a run, and CI, is repeatable: a random draw found a near-cusp cubic where the fast arc
-# length is 5.5e-10 off (over its 1e-10 tolerance, a defect still open) and failed one run
+# length was 5.5e-10 off (over its 1e-10 tolerance; fixed, see test_arclength_cusps.py) and failed one run
 # in four. SPLINE_MOTION_HYPOTHESIS=explore draws new examples on every run, to hunt more.
 from hypothesis import settings as _settings  # noqa: E402
 
