@@ -167,7 +167,7 @@ def test_easing_slopes_integrate_to_blender_values(mover, kind):
 KEYS = {1: (0.0, 0.0, 0.0), 9: (3.0, 1.0, 0.5), 21: (5.0, 4.0, -1.0), 30: (1.0, 6.0, 0.0)}
 
 
-def _old_easing(self, seg, t, derivative):
+def _old_easing(self, seg, t, derivative, continuous=False):
     """The evaluation before the vectorized easing: Blender's fcurve.evaluate per sample
     (its slope by central differences)."""
     ev = self.fcurve.evaluate
