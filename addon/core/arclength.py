@@ -223,7 +223,8 @@ class _BezierKernel:
         near-cusps inside segments (the speed below 1e-3 of the segment's largest), and
         pinched ends (a minimum within 1e-2 of an end, on either side of it, with the end's
         speed below 1e-2 of the largest but above the rounding noise; an exact zero there,
-        coincident control points, is a smooth stop). Panel edges there, graded towards
+        coincident control points, is a smooth stop, unless |C'| / |u - end| is pinched
+        there in turn). Panel edges there, graded towards
         them, keep the speed's structure (sqrt(a u^2 + b), b tiny) at panel boundaries,
         where quadrature converges: Gauss nodes see nothing of a kink or a pinch within a
         panel's outer 2 %, so a panel and its halves would miss it alike."""
@@ -254,7 +255,16 @@ class _BezierKernel:
         q_at = np.polynomial.polynomial.polyval(u_r, q[seg_r].T, tensor=False)
         # the segment's largest |C'|^2, from a few samples (its ends among them)
         peak = np.maximum(np.polynomial.polynomial.polyval(_PEAK_GRID, q[seg_r].T).max(axis=1), 0.0)
-        deep = np.where(inside, q_at <= 1e-6 * peak, (q_at <= 1e-4 * peak) & (q_at > self.q_err[seg_r]))
+        stop = ~inside & (q_at <= self.q_err[seg_r])
+        deep = np.where(inside, q_at <= 1e-6 * peak, (q_at <= 1e-4 * peak) & ~stop)
+        if stop.any():
+            # a stop: the speed is |u - e| sqrt(r(u)) with r = q / (u - e)^2, and r may be
+            # pinched at the end e (r(e) = q''(e) / 2 tiny against r's largest)
+            i, kk, g = np.flatnonzero(stop), np.arange(2, k + 1), _PEAK_GRID[1:-1]
+            qs, us = q[seg_r[i]], u_r[i]
+            r_end = np.polynomial.polynomial.polyval(us, (0.5 * qs[:, 2:] * kk * (kk - 1)).T, tensor=False)
+            r_peak = (np.polynomial.polynomial.polyval(g, qs.T) / (g - us[:, None]) ** 2).max(axis=1)
+            deep[i] = r_end <= 1e-4 * np.maximum(r_peak, 0.0)
         return seg_r[deep], self.breaks[seg_r[deep]] + u_r[deep] * self.h[seg_r[deep]]
 
     def panel_data(self, lo, width, seg):

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
 from scipy.optimize import minimize_scalar
@@ -186,8 +186,14 @@ def pinched_cubics(draw):
     return ctrl, float(np.clip(u0, 0, 1))
 
 
+# found by the search (on bpy 4.2's venv): a stop at u = 0 whose |C'| / u is pinched there in
+# turn (1.9e-10 off on 2 panels before)
+STOP_PINCH = np.array([[0, 0, 0], [0, 0, 0], [0, 0, 9.83874215e-05], [0, 3.33333333e-01, 2.95162264e-04]])
+
+
 @settings(max_examples=150, deadline=None)
 @given(pinched_cubics())
+@example((STOP_PINCH, 0.0))
 def test_pinched_cubics_randomized(case):
     ctrl, u0 = case
     truth = reference_length(ctrl, focus=(u0,))
