@@ -6,11 +6,17 @@ bones (Visual Keying, pose only, a key every frame) in the same run.
 - ``smooth_rotation``: the operator on the same selection, a key every frame;
 - its time split, the operator's own steps over every bone: checks (``check_target``),
   reading the keys (``FCurveIndex``, ``read_rotation_keys``), computing the keys
-  (``compute_keys``) and writing them (``write_planned``: one ``write_channels`` call for
-  the armature, with its validation; ``validate_s`` is that validation alone).
+  (``compute_all``: bones keyed on the same frames in one array pass) and writing them
+  (``write_planned``: one ``write_channels`` call for the armature, with its validation;
+  ``validate_s`` is that validation alone).
 
-Each figure is the best of several runs, each on a freshly built rig (wall time; the CPU
-time of the same runs is given as ``cpu_s``, steadier on a shared machine).
+Each figure is the best of several runs, each on a freshly built rig, in rounds (each round
+runs nla.bake, the operator, its split and the floor in turn, so that all see the same load on
+a shared machine): wall time, and the CPU time of the same runs as ``cpu_s``; the operator's row
+gives how many times faster than nla.bake it is on both (``x_faster_wall``, ``x_faster_cpu``).
+The write floor is Blender's least work for the same keys: ``keyframe_points.add`` and
+``foreach_set("co")`` alone into the same F-curves (the write adds the interpolation, Blender's
+automatic handles, ``handles_recalc``, and the checks).
 
 Needs the bpy module.
 """
@@ -68,22 +74,8 @@ def _rig(bpy):
     return scene, arm
 
 
-NLA_RUNS = 3  # nla.bake takes seconds a run
-OUR_RUNS = 5
-
-
-def _best_of(runs: int, setup, fn) -> tuple[float, float, object]:
-    """(best wall s, best CPU s, last result) of ``fn(*setup())`` over ``runs`` runs, each
-    after a fresh ``setup()`` (not timed)."""
-    wall = cpu = float("inf")
-    out = None
-    for _ in range(runs):
-        args = setup()
-        w, c = time.perf_counter(), time.process_time()
-        out = fn(*args)
-        wall, cpu = min(wall, time.perf_counter() - w), min(cpu, time.process_time() - c)
-    return wall, cpu, out
-
+ROUNDS = 3  # each round: nla.bake once, the operator OUR_RUNS times, the split and the write floor once
+OUR_RUNS = 2
 
 OPTS = type("Opts", (), {"method": "CATMULL_ROM", "constant_angular_speed": False, "shortest_turns": False,
                          "key_mode": "EVERY", "key_step": 1, "new_action": False, "tolerance_rotation": 1e-3})()
@@ -104,8 +96,18 @@ class _Clock:
         return out
 
 
+def _timed(fn) -> tuple[float, float, object]:
+    """(wall s, CPU s, result) of one call of ``fn``."""
+    w, c = time.perf_counter(), time.process_time()
+    out = fn()
+    return time.perf_counter() - w, time.process_time() - c, out
+
+
 def _split_once(bpy) -> dict[str, tuple[float, float]]:
-    """(wall, CPU) seconds of each step of the operator's pipeline on a fresh rig."""
+    """(wall, CPU) seconds of each step of the operator's pipeline on a fresh rig, and of
+    Blender's floor for the same keys: ``keyframe_points.add`` and ``foreach_set("co")`` alone
+    into the same F-curves (emptied first, not timed)."""
+    from addon.blender import anim
     from addon.blender import ops_rotation as R
     from addon.blender.bones import selected_bones
     from addon.blender.write import validate
@@ -115,18 +117,29 @@ def _split_once(bpy) -> dict[str, tuple[float, float]]:
     clock = _Clock()
     index = clock("read", R.FCurveIndex, arm)
     clock("checks", lambda: [R.check_target(arm, pb, OPTS, index) for pb in bones])
-    rks = clock("read", lambda: [R.read_rotation_keys(arm, pb, OPTS, index) for pb in bones])
-    plans = clock("compute", lambda: [(pb, *R.compute_keys(arm, pb, OPTS, rk, index)) for pb, rk in zip(bones, rks)])
+    targets = clock("read", lambda: [(arm, pb, R.read_rotation_keys(arm, pb, OPTS, index), index) for pb in bones])
+    plans = clock("compute", R.compute_all, OPTS, targets)
     keys = [k for _pb, ks, _r, _n in plans for k in ks]
     clock("validate", validate, arm, keys, plans[0][2])
     clock("write", R.write_planned, plans)
+    chans = anim.channels(arm)
+    fcurves = [chans.find(k.data_path, k.index) for k in keys]
+    cos = [np.stack([k.frames, k.values], axis=-1).astype(np.float32).ravel() for k in keys]
+    for fc in fcurves:
+        fc.keyframe_points.clear()
+
+    def floor():
+        for fc, co in zip(fcurves, cos):
+            fc.keyframe_points.add(co.size // 2)
+            fc.keyframe_points.foreach_set("co", co)
+
+    clock("floor", floor)
     return clock.seconds
 
 
-def _split(bpy) -> dict[str, tuple[float, float]]:
-    """Best (wall, CPU) seconds of each step over OUR_RUNS runs."""
-    runs = [_split_once(bpy) for _ in range(OUR_RUNS)]
-    return {k: (min(r[k][0] for r in runs), min(r[k][1] for r in runs)) for k in runs[0]}
+def _best(runs: list[tuple[float, float]]) -> tuple[float, float]:
+    """(best wall, best CPU) of (wall, CPU) pairs."""
+    return min(r[0] for r in runs), min(r[1] for r in runs)
 
 
 def run() -> list[Row]:
@@ -138,21 +151,30 @@ def run() -> list[Row]:
     def fresh():
         _rig(bpy)
         assert len(selected_bones(bpy.context)) == BONES
-        return ()
 
-    nla, nla_cpu, _ = _best_of(NLA_RUNS, fresh, lambda: bpy.ops.nla.bake(
-        frame_start=1, frame_end=FRAMES, only_selected=True, visual_keying=True, bake_types={"POSE"},
-        use_current_action=False))
-    ours, ours_cpu, result = _best_of(OUR_RUNS, fresh, lambda: bpy.ops.spline_motion.smooth_rotation())
-    assert result == {"FINISHED"}
-    keys = sum(len(fc.keyframe_points) for fc in anim.channels(bpy.context.active_object))
-    split = _split(bpy)
+    nla, ours, splits = [], [], []
+    keys = 0
+    for _ in range(ROUNDS):  # in turn, so that both see the same load on a shared machine
+        fresh()
+        nla.append(_timed(lambda: bpy.ops.nla.bake(
+            frame_start=1, frame_end=FRAMES, only_selected=True, visual_keying=True, bake_types={"POSE"},
+            use_current_action=False))[:2])
+        for _ in range(OUR_RUNS):
+            fresh()
+            w, c, result = _timed(lambda: bpy.ops.spline_motion.smooth_rotation())
+            assert result == {"FINISHED"}
+            ours.append((w, c))
+            keys = sum(len(fc.keyframe_points) for fc in anim.channels(bpy.context.active_object))
+        splits.append(_split_once(bpy))
+    (nla_w, nla_c), (our_w, our_c) = _best(nla), _best(ours)
+    split = {k: _best([s[k] for s in splits]) for k in splits[0]}
     base, op = "nla.bake (visual keying, pose)", "smooth_rotation (Catmull-Rom)"
+    floor = "  write floor (keyframe_points.add + foreach_set co)"
     rows = [
-        Row(SECTION, base, nla, extra={"cpu_s": round(nla_cpu, 3), "runs": NLA_RUNS}),
-        Row(SECTION, op, ours, baseline=base,
-            extra={"cpu_s": round(ours_cpu, 3), "cpu_ratio": round(ours_cpu / nla_cpu, 4), "runs": OUR_RUNS,
-                   "keys": keys}),
+        Row(SECTION, base, nla_w, runs=ROUNDS, extra={"cpu_s": round(nla_c, 3)}),
+        Row(SECTION, op, our_w, baseline=base, runs=ROUNDS * OUR_RUNS,
+            extra={"cpu_s": round(our_c, 3), "x_faster_wall": round(nla_w / our_w, 2),
+                   "x_faster_cpu": round(nla_c / our_c, 2), "keys": keys}),
     ]
     for step, name in (("checks", "  checks (editable, key kinds; per bone)"),
                        ("read", "  read keys (F-curve index, evaluators)"),
@@ -161,5 +183,9 @@ def run() -> list[Row]:
         extra = {"cpu_s": round(split[step][1], 4)}
         if step == "write":
             extra["validate_s"] = round(split["validate"][0], 4)
-        rows.append(Row(SECTION, name, split[step][0], baseline=op, extra=extra))
+            extra["validate_cpu_s"] = round(split["validate"][1], 4)
+        rows.append(Row(SECTION, name, split[step][0], baseline=op, runs=ROUNDS, extra=extra,
+                        floor=floor if step == "write" else None))
+    rows.append(Row(SECTION, floor, split["floor"][0], baseline=op, runs=ROUNDS,
+                    extra={"cpu_s": round(split["floor"][1], 4), "keys": keys}))
     return rows

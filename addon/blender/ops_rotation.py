@@ -419,18 +419,21 @@ def _sparse_keys(owner, opts, rk: RotationKeys, values):
 
 
 def _dense_keys(opts, rk: RotationKeys, values):
-    """(times, values, None, None, note) of a key every ``key_step`` frames."""
+    """(times, values, None, None, note) of a key every ``key_step`` frames (values None
+    when ``values`` is None: the times only)."""
     times = whole_key_frames(*rk.span, opts.key_step)
     if not opts.constant_angular_speed:  # hit every key at its own frame, subframe keys included
         times = np.unique(np.concatenate([times, rk.frames]))
-    return times, values(times), None, None, f"{len(times)} keys"
+    return times, None if values is None else values(times), None, None, f"{len(times)} keys"
 
 
 def _channel_keys(owner, rk: RotationKeys, times, vals, slope, slope_in) -> tuple[list[ChannelKeys], str]:
     """The keys of the components to write (the keyed ones, and those the result moves),
     and what the report says of the others."""
-    static = np.array(getattr(owner, rk.path), dtype=float)
-    write = needed_components(rk.keyed, vals, static)
+    if len(rk.keyed) == rk.size:  # every component is keyed: every one is written
+        write = list(range(rk.size))
+    else:
+        write = needed_components(rk.keyed, vals, np.array(getattr(owner, rk.path), dtype=float))
     group = channel_group(owner, TRANSFORM_GROUP)
     keys = [ChannelKeys(rk.fpath, i, times, vals[:, i], None if slope is None else slope[:, i], group,
                         slopes_left=None if slope_in is None else slope_in[:, i]) for i in write]
@@ -492,17 +495,67 @@ def write_planned(plans, new_action: bool = False) -> None:
         write_channels(id_data, keys, frame_range=rng, new_action=new_action)
 
 
+def _stacks(opts, targets: list) -> list[list[int]]:
+    """Groups (indices into ``targets`` [(ob, owner, rk, fcurves)], two or more each) whose keys
+    ``_compute_stack`` computes in one pass: quaternion channels keyed on the same frames,
+    smoothed with Catmull-Rom, a key every N frames, at their own timing."""
+    if opts.method != "CATMULL_ROM" or opts.constant_angular_speed or opts.key_mode == "SPARSE":
+        return []
+    by_frames: dict = {}
+    for i, (_ob, _owner, rk, _fc) in enumerate(targets):
+        if rk.path == "rotation_quaternion":
+            by_frames.setdefault(rk.frames.tobytes(), []).append(i)
+    return [group for group in by_frames.values() if len(group) > 1]
+
+
+def _compute_stack(opts, targets: list) -> list:
+    """[(keys, frame range, note)] for targets [(ob, owner, rk, fcurves)] of one ``_stacks``
+    group: the same keys as ``compute_keys`` gives each of them (the curves of all built and
+    evaluated in one array pass, ``core.rotation_methods.rotation_values_stack``)."""
+    from ..core.quaternion import make_continuous
+    from ..core.rotation_methods import rotation_values_stack
+
+    rk0 = targets[0][2]
+    f0, _ = rk0.span
+    times, _, _, _, note = _dense_keys(opts, rk0, None)
+    # as ``_channel_values``: the curve on the key times, dense samples per segment for continuity
+    grid = np.unique(np.concatenate([[f0], times, _segment_samples(rk0.frames, 16).ravel()]))
+    quats = rotation_values_stack("catmull_rom", rk0.frames, np.stack([rk.quats for _ob, _o, rk, _f in targets]), grid)
+    reference = np.stack([_first_key_value(ob, f0, owner, fc) for ob, owner, _rk, fc in targets])
+    values = make_continuous(quats, reference=reference, axis=1)[:, np.searchsorted(grid, times)]
+    out = []
+    for (_ob, owner, rk, _fc), vals in zip(targets, values):
+        keys, written = _channel_keys(owner, rk, times, vals, None, None)
+        out.append((keys, rk.span, note + written))
+    return out
+
+
 def plan_all(objects, opts) -> list:
     """[(owner, keys, frame range, note)] for every target in ``objects`` (objects or pose
-    bones), the F-curves of each ID indexed once for all its bones."""
+    bones), the F-curves of each ID indexed once for all its bones; every target is checked
+    and read before any is computed, and bones keyed alike are computed together."""
     indexes: dict = {}
-    plans = []
+    targets = []
     for owner in objects:
         ob = owner.id_data
         fcurves = indexes.get(ob.as_pointer())
         if fcurves is None:
             fcurves = indexes[ob.as_pointer()] = FCurveIndex(ob)
-        plans.append((owner, *_plan(ob, opts, owner, fcurves)))
+        check_target(ob, owner, opts, fcurves)
+        targets.append((ob, owner, read_rotation_keys(ob, owner, opts, fcurves), fcurves))
+    return compute_all(opts, targets)
+
+
+def compute_all(opts, targets: list) -> list:
+    """[(owner, keys, frame range, note)] for targets [(ob, owner, rk, fcurves)] (checked and
+    read): groups of bones keyed alike in one pass (``_stacks``), the others one by one."""
+    plans: list = [None] * len(targets)
+    for group in _stacks(opts, targets):
+        for i, plan in zip(group, _compute_stack(opts, [targets[i] for i in group])):
+            plans[i] = (targets[i][1], *plan)
+    for i, (ob, owner, rk, fcurves) in enumerate(targets):
+        if plans[i] is None:
+            plans[i] = (owner, *compute_keys(ob, owner, opts, rk, fcurves))
     return plans
 
 

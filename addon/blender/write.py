@@ -110,22 +110,38 @@ class WriteResult:
     channels: list[str] = field(default_factory=list)
 
 
+def fcurve_index(chans) -> dict:
+    """{(data_path, index): F-curve} of ``chans`` (``anim.Channels`` or None), read in one pass;
+    the first of duplicates, as ``find``: many channels then cost no search each."""
+    index: dict = {}
+    for fc in chans or ():
+        index.setdefault((fc.data_path, fc.array_index), fc)
+    return index
+
+
 def validate(id_data, keys: list[ChannelKeys], frame_range: tuple[float, float] | None = None) -> None:
     """Raise SplineMotionError (a ValueError) when ``keys`` cannot be written to ``id_data``
     (nothing is touched)."""
     if not keys:
         raise SplineMotionError("nothing to write: no channels were given")
     seen = set()
+    sizes: dict[str, int] = {}  # data path -> size of its property (resolved once)
+    ad = getattr(id_data, "animation_data", None)
+    drivers = ad.drivers if ad is not None and len(ad.drivers) else None
+    existing_fcurves = fcurve_index(anim.channels(id_data)) if len(keys) > 8 else None
+    chans = anim.channels(id_data) if existing_fcurves is None else None
     for ck in keys:
         name = f"{ck.data_path}[{ck.index}]"
         if (ck.data_path, ck.index) in seen:
             raise SplineMotionError(f"channel {name} is given twice")
         seen.add((ck.data_path, ck.index))
-        try:
-            prop = id_data.path_resolve(ck.data_path)
-        except ValueError:
-            raise SplineMotionError(f"{id_data.name} has no property '{ck.data_path}' to key") from None
-        size = len(prop) if hasattr(prop, "__len__") and not isinstance(prop, str) else 1
+        size = sizes.get(ck.data_path)
+        if size is None:
+            try:
+                prop = id_data.path_resolve(ck.data_path)
+            except ValueError:
+                raise SplineMotionError(f"{id_data.name} has no property '{ck.data_path}' to key") from None
+            size = sizes[ck.data_path] = len(prop) if hasattr(prop, "__len__") and not isinstance(prop, str) else 1
         if not 0 <= ck.index < max(size, 1):
             raise SplineMotionError(f"channel {name}: index out of range for a property of size {size}")
         n = ck.frames.size
@@ -144,12 +160,13 @@ def validate(id_data, keys: list[ChannelKeys], frame_range: tuple[float, float] 
                 raise SplineMotionError(f"channel {name}: keys lie outside the frame range {lo:g}..{hi:g}")
         if np.abs(ck.values).max() > 3.0e38:
             raise SplineMotionError(f"channel {name}: values too large for float32 F-curve keys")
-        ad = getattr(id_data, "animation_data", None)
-        if ad is not None and ad.drivers.find(ck.data_path, index=ck.index) is not None:
+        if drivers is not None and drivers.find(ck.data_path, index=ck.index) is not None:
             raise SplineMotionError(f"{id_data.name}: {name} is driven by a driver, which would override the baked "
                                     "keys; remove the driver first")
-        chans = anim.channels(id_data)
-        existing = chans.find(ck.data_path, ck.index) if chans is not None else None
+        if existing_fcurves is not None:
+            existing = existing_fcurves.get((ck.data_path, ck.index))
+        else:
+            existing = chans.find(ck.data_path, ck.index) if chans is not None else None
         if existing is not None and len(existing.modifiers):
             raise SplineMotionError(f"{id_data.name}: the F-curve of {name} has modifiers, which would change the "
                                     "baked motion; remove or apply them first")
@@ -249,12 +266,16 @@ def _write_channel(fc, ck: ChannelKeys, lo: float, hi: float, enums: dict) -> in
     before = of < lo - FRAME_EPS
     after = of > hi + FRAME_EPS
     if not (before.any() or after.any()):
-        new = _new_rows(ck, enums)
         kp.clear()
         kp.add(nn)
-        kp.foreach_set("co", new["co"].astype(np.float32).ravel())
-        kp.foreach_set("interpolation", new["interpolation"])
-        if ck.slopes is not None:
+        co = np.empty((nn, 2), np.float32)
+        co[:, 0], co[:, 1] = ck.frames, ck.values
+        kp.foreach_set("co", co.ravel())
+        if ck.slopes is None:
+            kp.foreach_set("interpolation", np.full(nn, enums["LINEAR"], np.uint8))
+        else:
+            new = _new_rows(ck, enums)
+            kp.foreach_set("interpolation", new["interpolation"])
             for name in ("handle_left_type", "handle_right_type"):
                 kp.foreach_set(name, new[name])
             for name in ("handle_left", "handle_right"):
@@ -347,9 +368,10 @@ def write_channels(
     enums = _enums()
     chans = copy_action(id_data, action_name) if new_action else anim.channels(id_data, create=True)
     result = WriteResult(action=chans.action)
+    index = fcurve_index(chans) if len(keys) > 8 else None  # many channels: one pass, no search each
     for ck in keys:
         lo, hi = frame_range if frame_range is not None else (ck.frames[0], ck.frames[-1])
-        fc = chans.find(ck.data_path, ck.index)
+        fc = chans.find(ck.data_path, ck.index) if index is None else index.get((ck.data_path, ck.index))
         if fc is None:
             fc = chans.new(ck.data_path, ck.index, ck.group)
         replaced = _write_channel(fc, ck, float(lo), float(hi), enums)

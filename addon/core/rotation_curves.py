@@ -285,37 +285,8 @@ class SphericalCatmullRom(RotationCurve):
 
     def __init__(self, times, quaternions):
         self.times, self.quaternions = check_keys(times, quaternions, 2)
-        t, q = self.times, self.quaternions
-        self._breaks = t
-        n = q.shape[0]
-        h = np.diff(t)
-        # world-frame per-time rates of each step: log(q_i+1 q_i^-1) / h_i
-        rate = log_vector(multiply(q[1:], conjugate(q[:-1]))) / h[:, None]
-        ctrl = np.empty((n - 1, 4, 4))
-        ctrl[:, 0], ctrl[:, 3] = q[:-1], q[1:]
-        if n == 2:
-            step = exp_vector(rate[0] * h[0] / 3)
-            ctrl[0, 1] = multiply(step, q[0])
-            ctrl[0, 2] = multiply(conjugate(step), q[1])
-        else:
-            dp, dn = h[:-1, None], h[1:, None]
-            w = (dn * rate[:-1] + dp * rate[1:]) / (dp + dn)  # tangent at keys 1..n-2
-            before = multiply(exp_vector(-w * dp / 3), q[1:-1])
-            after = multiply(exp_vector(w * dn / 3), q[1:-1])
-            ctrl[1:, 1] = after
-            ctrl[:-1, 2] = before
-            ctrl[0, 1] = _halfway(q[0], before[0])
-            ctrl[-1, 2] = _halfway(q[-1], after[-1])
-        ctrl = make_continuous(ctrl, axis=1)
-        self.control_rotations = ctrl
-        self._steps = log_vector(multiply(conjugate(ctrl[:, :-1]), ctrl[:, 1:]))  # (m, 3, 3)
-        # value path: the three first-level slerps c_r exp(u step_r) = cos(u theta) c_r + sin(u theta) side_r,
-        # component-major (3, 4, m) so that each step below is one array operation for all three
-        theta = np.linalg.norm(self._steps, axis=-1)  # (m, 3)
-        axis = self._steps / np.where(theta > 0, theta, 1.0)[..., None]
-        side_r = multiply(ctrl[:, :3], np.concatenate([np.zeros(axis.shape[:-1] + (1,)), axis], axis=-1))
-        self._fast = (np.ascontiguousarray(theta.T), np.ascontiguousarray(ctrl[:, :3].transpose(1, 2, 0)),
-                      np.ascontiguousarray(side_r.transpose(1, 2, 0)))
+        self._breaks = self.times
+        self.control_rotations, self._steps, self._fast = _catmull_rom_tables(self.times, self.quaternions)
 
     def __call__(self, t, side: str = "right") -> np.ndarray:
         """Unit quaternions t.shape + (4,) at times t (de Casteljau of sine-form slerps, one pass;
@@ -324,17 +295,7 @@ class SphericalCatmullRom(RotationCurve):
         shape = np.shape(t)
         seg, t = seg.reshape(-1), t.reshape(-1)
         u = (t - self._breaks[seg]) / np.diff(self._breaks)[seg]
-        theta, start, side_r = self._fast
-        a = theta[:, seg] * u  # (3, n)
-        level = start[:, :, seg]  # (3, 4, n), then cos(a) start + sin(a) side in place
-        level *= np.cos(a)[:, None]
-        turn = side_r[:, :, seg]
-        turn *= np.sin(a)[:, None]
-        level += turn
-        while level.shape[0] > 1:
-            level = _slerp_rows(level[:-1], level[1:], u)
-        q = level[0]
-        return (q / np.sqrt(np.einsum("kn,kn->n", q, q))).T.reshape(shape + (4,))
+        return _catmull_rom_values(self._fast, seg, u).T.reshape(shape + (4,))
 
     def _jets(self, t, order, side):
         seg, t = self._locate(t, side)
@@ -348,10 +309,64 @@ class SphericalCatmullRom(RotationCurve):
 
 
 def _halfway(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """slerp(a, b, 1/2), the short way."""
-    b = b if np.dot(a, b) >= 0 else -b
+    """slerp(a, b, 1/2), the short way, for rotations a, b (..., 4): one pair or a stack. The
+    dot products are ``np.dot``'s (a batched matmul takes the same BLAS dot), so a stack
+    gives the very numbers of its rows one by one."""
+    dot = np.matmul(a[..., None, :], b[..., :, None])[..., 0]
+    b = np.where(dot >= 0, b, -b)
     m = a + b
-    return m / np.linalg.norm(m)
+    return m / np.sqrt(np.matmul(m[..., None, :], m[..., :, None])[..., 0])
+
+
+def _catmull_rom_tables(t: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, tuple]:
+    """(control rotations (..., m, 4, 4), steps (..., m, 3, 3), value tables) of the spherical
+    Catmull-Rom through hemisphere-consistent keys q (..., n, 4) at times t (n,), n >= 2:
+    one key set, or a stack of them sharing the times (leading axes), in one pass."""
+    n = q.shape[-2]
+    h = np.diff(t)
+    # world-frame per-time rates of each step: log(q_i+1 q_i^-1) / h_i
+    rate = log_vector(multiply(q[..., 1:, :], conjugate(q[..., :-1, :]))) / h[:, None]
+    ctrl = np.empty(q.shape[:-2] + (n - 1, 4, 4))
+    ctrl[..., 0, :], ctrl[..., 3, :] = q[..., :-1, :], q[..., 1:, :]
+    if n == 2:
+        step = exp_vector(rate[..., 0, :] * h[0] / 3)
+        ctrl[..., 0, 1, :] = multiply(step, q[..., 0, :])
+        ctrl[..., 0, 2, :] = multiply(conjugate(step), q[..., 1, :])
+    else:
+        dp, dn = h[:-1, None], h[1:, None]
+        w = (dn * rate[..., :-1, :] + dp * rate[..., 1:, :]) / (dp + dn)  # tangent at keys 1..n-2
+        before = multiply(exp_vector(-w * dp / 3), q[..., 1:-1, :])
+        after = multiply(exp_vector(w * dn / 3), q[..., 1:-1, :])
+        ctrl[..., 1:, 1, :] = after
+        ctrl[..., :-1, 2, :] = before
+        ctrl[..., 0, 1, :] = _halfway(q[..., 0, :], before[..., 0, :])
+        ctrl[..., -1, 2, :] = _halfway(q[..., -1, :], after[..., -1, :])
+    ctrl = make_continuous(ctrl, axis=-2)
+    steps = log_vector(multiply(conjugate(ctrl[..., :-1, :]), ctrl[..., 1:, :]))  # (..., m, 3, 3)
+    # value path: the three first-level slerps c_r exp(u step_r) = cos(u theta) c_r + sin(u theta) side_r,
+    # component-major (..., 3, 4, m) so that each step below is one array operation for all three
+    theta = np.linalg.norm(steps, axis=-1)  # (..., m, 3)
+    axis = steps / np.where(theta > 0, theta, 1.0)[..., None]
+    side_r = multiply(ctrl[..., :3, :], np.concatenate([np.zeros(axis.shape[:-1] + (1,)), axis], axis=-1))
+    fast = tuple(np.ascontiguousarray(x) for x in (np.swapaxes(theta, -1, -2), np.moveaxis(ctrl[..., :3, :], -3, -1),
+                                                   np.moveaxis(side_r, -3, -1)))
+    return ctrl, steps, fast
+
+
+def _catmull_rom_values(fast: tuple, seg: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Unit quaternions (..., 4, N), component-major, of the Catmull-Rom value tables ``fast``
+    (``_catmull_rom_tables``) on segments seg (N,) at local parameters u (N,)."""
+    theta, start, side_r = fast
+    a = theta[..., seg] * u  # (..., 3, N)
+    level = start[..., seg]  # (..., 3, 4, N), then cos(a) start + sin(a) side in place
+    level *= np.cos(a)[..., None, :]
+    turn = side_r[..., seg]
+    turn *= np.sin(a)[..., None, :]
+    level += turn
+    while level.shape[-3] > 1:
+        level = _slerp_rows(level[..., :-1, :, :], level[..., 1:, :, :], u)
+    q = level[..., 0, :, :]
+    return q / np.sqrt(np.einsum("...kn,...kn->...n", q, q))[..., None, :]
 
 
 class ConstantAngularSpeed(RotationCurve):
