@@ -408,46 +408,78 @@ class ConstantAngularSpeed(RotationCurve):
     # evaluation a quintic Hermite interpolant of tau(s) (slopes 1/sigma, -sigma'/sigma^3 from
     # the curve's exact derivatives) is built once, refined until it agrees with table.t at
     # every interval's midpoint, and table.t is kept only where the speed nearly vanishes.
+    # Each round measures only what is new: the slopes at the nodes added and table.t at the
+    # midpoints of the intervals they split (every value is computed per node or per target,
+    # so the interpolant is the very one of measuring everything afresh each round).
     def _build_inverse(self, tol: float) -> None:
         a, b = self.curve.domain
         edges = np.unique(np.concatenate([self.table.panel_t, np.asarray(self.curve.breakpoints, dtype=float)]))
         edges = edges[(edges >= a) & (edges <= b)]
         nodes = np.unique(np.concatenate([edges, 0.5 * (edges[1:] + edges[:-1])]))
         s_nodes = self.table.s(nodes)
+        slopes = self._node_slopes(nodes)  # (right, left), each (sigma, 1/sigma, -sigma'/sigma^3) per node
+        exact = np.full(nodes.size - 1, np.nan)  # table.t at each interval's midpoint, once known
         limit = max(tol, 1e-13) * (b - a)
         for _ in range(12):
-            data = self._hermite_data(nodes, s_nodes)
+            data = self._hermite_from(nodes, s_nodes, slopes)
             s_mid = 0.5 * (s_nodes[1:] + s_nodes[:-1])
-            exact = self.table.t(s_mid)
+            todo = np.isnan(exact)
+            exact[todo] = self.table.t(s_mid[todo])
             approx = self._hermite_eval(data, s_mid)
             bad = ~(np.abs(approx - exact) <= limit) & ~data[-1]
             if not bad.any() or nodes.size > 200_000:
                 break
-            nodes = np.concatenate([nodes, exact[bad]])
+            added = exact[bad]
+            new_slopes = self._node_slopes(added)
+            origin = np.concatenate([np.arange(nodes.size), np.full(added.size, -1)])
+            nodes = np.concatenate([nodes, added])
             s_nodes = np.concatenate([s_nodes, s_mid[bad]])
             order = np.argsort(nodes, kind="stable")
-            nodes, s_nodes = nodes[order], s_nodes[order]
+            nodes, s_nodes, origin = nodes[order], s_nodes[order], origin[order]
+            slopes = tuple(tuple(np.concatenate([old, new])[order] for old, new in zip(o, n))
+                           for o, n in zip(slopes, new_slopes))
+            kept = (origin[:-1] >= 0) & (origin[1:] == origin[:-1] + 1)  # intervals not split
+            was = exact
+            exact = np.full(nodes.size - 1, np.nan)
+            exact[kept] = was[origin[:-1][kept]]
         self._inverse = data
 
-    def _hermite_data(self, nodes: np.ndarray, s_nodes: np.ndarray) -> tuple:
-        c = self.curve
-        right = c._jets(nodes[:-1], 2, "right")
-        left = c._jets(nodes[1:], 2, "left")
-        coef = []
-        for q, dq, ddq in (right, left):
-            w = 2.0 * multiply(dq, conjugate(q))[..., 1:]
-            acc = 2.0 * multiply(ddq, conjugate(q))[..., 1:]
-            sigma = np.linalg.norm(w, axis=-1)
-            # where the curve stands still the slopes of tau(s) are infinite: such intervals are
-            # ``slow`` (the table's inverse serves them), so their slopes are set to 0, not
-            # computed (1 / sigma^3 overflows, and 0 / 0 at a hold made NaN)
-            live = sigma > _STILL * self.angular_speed
-            safe = np.where(live, sigma, 1.0)
-            dsigma = np.sum(w * acc, axis=-1) / safe
-            coef.append((sigma, np.where(live, 1.0 / safe, 0.0), np.where(live, -dsigma / safe**3, 0.0)))
+    def _node_slopes(self, nodes: np.ndarray) -> tuple:
+        """Per node, from the right and from the left: (sigma, 1/sigma, -sigma'/sigma^3), the
+        angular speed and tau's first two derivatives in s. The two sides differ only at the
+        curve's breakpoints, where the left side is evaluated separately."""
+        right = self._slopes(self.curve._jets(nodes, 2, "right"))
+        joint = np.flatnonzero(np.isin(nodes, np.asarray(self.curve.breakpoints, dtype=float)))
+        if joint.size == 0:
+            return right, right
+        at_joint = self._slopes(self.curve._jets(nodes[joint], 2, "left"))
+        left = tuple(x.copy() for x in right)
+        for x, y in zip(left, at_joint):
+            x[joint] = y
+        return right, left
+
+    def _slopes(self, jets: list) -> tuple:
+        q, dq, ddq = jets
+        w = 2.0 * multiply(dq, conjugate(q))[..., 1:]
+        acc = 2.0 * multiply(ddq, conjugate(q))[..., 1:]
+        sigma = np.linalg.norm(w, axis=-1)
+        # where the curve stands still the slopes of tau(s) are infinite: such intervals are
+        # ``slow`` (the table's inverse serves them), so their slopes are set to 0, not
+        # computed (1 / sigma^3 overflows, and 0 / 0 at a hold made NaN)
+        live = sigma > _STILL * self.angular_speed
+        safe = np.where(live, sigma, 1.0)
+        dsigma = np.sum(w * acc, axis=-1) / safe
+        return sigma, np.where(live, 1.0 / safe, 0.0), np.where(live, -dsigma / safe**3, 0.0)
+
+    def _hermite_from(self, nodes: np.ndarray, s_nodes: np.ndarray, slopes: tuple) -> tuple:
+        right, left = slopes
         h = np.diff(s_nodes)
-        slow = (np.minimum(coef[0][0], coef[1][0]) < 1e-6 * self.angular_speed) | (h <= 0)
-        return nodes, s_nodes, h, coef[0][1:], coef[1][1:], slow
+        slow = (np.minimum(right[0][:-1], left[0][1:]) < 1e-6 * self.angular_speed) | (h <= 0)
+        return (nodes, s_nodes, h, (right[1][:-1], right[2][:-1]), (left[1][1:], left[2][1:]), slow)
+
+    def _hermite_data(self, nodes: np.ndarray, s_nodes: np.ndarray) -> tuple:
+        """The interpolant's data over nodes (k,) with their distances s_nodes (k,)."""
+        return self._hermite_from(nodes, s_nodes, self._node_slopes(nodes))
 
     @staticmethod
     def _hermite_eval(data: tuple, s: np.ndarray) -> np.ndarray:
