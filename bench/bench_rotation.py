@@ -1,7 +1,8 @@
 """Rotation curves over 100 keys at 100,000 times: squad against numpy-quaternion's
 C-compiled squad, the cumulative B-spline, the interpolating C2 curve and scipy's
 RotationSpline, all in one section (times include building the curve from the keys,
-as numpy-quaternion's ``squad`` call does); plus angular velocity/acceleration and frames."""
+as numpy-quaternion's ``squad`` call does); plus angular velocity/acceleration and frames,
+and a bone's 2,000 frames with and without constant angular speed."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from addon.core.frames import path_orientation
 from addon.core.interpolating_rotation import InterpolatingBSpline
 from addon.core.rotation_curves import ConstantAngularSpeed, Squad
 
-from .timing import Row, best_time
+from .timing import Row, best_of, best_time
 
 BASE = "numpy-quaternion squad (C)"
 
@@ -74,6 +75,7 @@ def run() -> list[Row]:
     retimed = ConstantAngularSpeed(squad)
     rows.append(Row(sec2, "ConstantAngularSpeed(Squad) eval", best_time(lambda: retimed(tt), 3),
                     "ConstantAngularSpeed(Squad) build", extra={"total_angle": retimed.total_angle_turned}))
+    rows += _bone_rows()
     rng = np.random.default_rng(12)
     path = CatmullRom(np.cumsum(rng.normal(size=(50, 3)), axis=0))
     pt = np.linspace(*path.domain, 100_000)
@@ -84,4 +86,38 @@ def run() -> list[Row]:
             best_time(lambda: path_orientation(path, tilt=0.2, bank=1.0, speed=10.0)(pt), 3),
             "path_orientation build (RMF grid)"),
     ]
+    return rows
+
+
+def _bone_keys() -> tuple[np.ndarray, np.ndarray]:
+    """A bone keyed every 10 frames over 2,000 frames: small random turns, one long turn
+    (about 150 degrees into one key) and keys stored with flipped signs."""
+    rng = np.random.default_rng(13)
+    t = np.arange(201) * 10.0 + 1.0
+    rv = rng.normal(size=(201, 3)) * 0.25
+    rv[67] = [0.0, 0.0, 2.6]
+    q = Q.cumulative_product(Q.from_rotation_vector(rv))
+    q[5::7] *= -1.0
+    return t, q
+
+
+def _bone_rows() -> list[Row]:
+    """Smooth Rotation of one bone over 2,000 frames (keys to the values at every frame),
+    each method with constant angular speed against the same curve without it: one run,
+    rounds interleaved, best of each."""
+    from addon.core.rotation_methods import rotation_curve
+
+    t, q = _bone_keys()
+    frames = np.arange(t[0], t[-1] + 0.5)
+    sec = "bone 201 keys, 2000 frames"
+    rows = []
+    for method in ("catmull_rom", "c2"):
+        plain = f"{method} curve + values"
+        timed = best_of({plain: lambda m=method: rotation_curve(m, t, q)(frames),
+                         "cas": lambda m=method: rotation_curve(m, t, q, constant_angular_speed=True)(frames)},
+                        runs=3)
+        cas = rotation_curve(method, t, q, constant_angular_speed=True)
+        rows += [Row(sec, plain, timed[plain], runs=3),
+                 Row(sec, f"{method} constant angular speed", timed["cas"], plain, runs=3,
+                     extra={"panels": cas.table.n_panels, "inverse_nodes": int(cas._inverse[0].size)})]
     return rows

@@ -64,6 +64,17 @@ def _integration_matrix(x: np.ndarray) -> np.ndarray:
 _CHEB_INT = _integration_matrix(_CHEB_X)
 
 
+def _differentiation_matrix(x: np.ndarray) -> np.ndarray:
+    """D (k, k): the derivative at x_j of the polynomial interpolating values f_k at x_k is
+    sum_k D[j, k] f_k (x on [0, 1])."""
+    cheb = np.polynomial.chebyshev
+    lagrange = np.linalg.inv(cheb.chebvander(2 * x - 1, x.size - 1))
+    return 2.0 * cheb.chebval(2 * x - 1, cheb.chebder(lagrange)).T
+
+
+_CHEB_DIFF = _differentiation_matrix(_CHEB_X)
+
+
 # ----------------------------------------------------------------- polynomial helpers
 def _polymul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Product of polynomials with ascending coefficients along the last axis (batched)."""
@@ -155,8 +166,19 @@ class _ProtocolKernel:
         return data
 
     def slope_at(self, tables, x, n_p):
-        """g at the local nodes x (k,) of every panel, (k, P), and None (no derivative)."""
-        return self.g_at(tables, np.arange(n_p), np.repeat(x[:, None], n_p, axis=1)), None
+        """g at the local nodes x (k,) of every panel, (k, P), and g' (k, P) there from the
+        interpolant through them (at the Chebyshev nodes of the inverse's guess; else None).
+
+        The slope lets the inverse take a Newton step unverified when its error bound,
+        max|g'| dx^2 / 2 with twice the largest |g'| at the nodes for max|g'|, is well within
+        its tolerance: one speed evaluation per target instead of two. Not for the modelled
+        fallback of a Bezier curve (its speed dips towards a cusp, where the interpolant's
+        slope says little).
+        """
+        g = self.g_at(tables, np.arange(n_p), np.repeat(x[:, None], n_p, axis=1))
+        if self.modelled or x.shape != _CHEB_X.shape or not np.array_equal(x, _CHEB_X):
+            return g, None
+        return g, _CHEB_DIFF @ g
 
     def g_at(self, tables, p, x):
         """g at local x (m, n) of panels p (n,)."""
