@@ -73,6 +73,33 @@ def _cumulative_values(base: np.ndarray, table: tuple, idx: np.ndarray, ctilde: 
     return np.stack([pw, px, py, pz], axis=-1)
 
 
+def _cumulative_slopes(base: np.ndarray, table: tuple, idx: np.ndarray, ctilde: np.ndarray,
+                       dctilde: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``_cumulative_values`` and its time derivative, by component ((N, 4) each): each factor
+    exp(omega c) = (cos a, sin a n), a = |omega| c, turns p into cos a p + sin a p (0, n) and
+    p' into cos a p' + sin a p' (0, n) + |omega| c' (cos a p (0, n) - sin a p)."""
+    theta, (ax, ay, az) = table
+    p = [np.ascontiguousarray(base[..., k]) for k in range(4)]
+    d = [np.zeros_like(p[0]) for _ in range(4)]
+
+    def side(x, nx, ny, nz):  # x (0, n)
+        xw, xx, xy, xz = x
+        return (-(xx * nx + xy * ny + xz * nz), xw * nx + xy * nz - xz * ny, xw * ny - xx * nz + xz * nx,
+                xw * nz + xx * ny - xy * nx)
+
+    for k in range(idx.shape[-1]):
+        j = idx[..., k]
+        th = theta[j]
+        a = th * ctilde[..., k]
+        cs, sn = np.cos(a), np.sin(a)
+        rate = th * dctilde[..., k]
+        nx, ny, nz = ax[j], ay[j], az[j]
+        sp, sd = side(p, nx, ny, nz), side(d, nx, ny, nz)
+        d = [cs * d[i] + sn * sd[i] + rate * (cs * sp[i] - sn * p[i]) for i in range(4)]
+        p = [cs * p[i] + sn * sp[i] for i in range(4)]
+    return np.stack(p, axis=-1), np.stack(d, axis=-1)
+
+
 def _reverse_cumsum(b: np.ndarray) -> np.ndarray:
     """Btilde_l = sum_(j>=l) b_j over the last axis, for l = 1..K-1 (shape (..., K-1))."""
     return np.cumsum(b[..., :0:-1], axis=-1)[..., ::-1]
@@ -189,6 +216,20 @@ class CumulativeNURBS(RotationCurve):
                 self._table, self._table_of = _step_table(self._omega), self._omega
             return [_cumulative_values(base, self._table, idx, _reverse_cumsum(b[0]))]
         return _cumulative_jets(base, self._omega[idx], [_reverse_cumsum(x) for x in b])
+
+    def speed(self, t) -> np.ndarray:
+        """Angular speed |omega| (rad per unit time), shape t.shape: the cumulative product
+        with its first derivative, by component, in one pass (the arc-length integrand; the
+        jets' numbers to rounding)."""
+        t = np.asarray(t, dtype=float)
+        span, b = self._basis(t, 1, "right")
+        p = self.degree
+        if getattr(self, "_table_of", None) is not self._omega:
+            self._table, self._table_of = _step_table(self._omega), self._omega
+        idx = span[..., None] - p + np.arange(1, p + 1)
+        q, dq = _cumulative_slopes(self.control_rotations[span - p], self._table, idx, _reverse_cumsum(b[0]),
+                                   _reverse_cumsum(b[1]))
+        return (2.0 * np.sqrt(np.sum(dq * dq, axis=-1) / np.sum(q * q, axis=-1))).reshape(t.shape)
 
 
 class CumulativeBSpline(CumulativeNURBS):

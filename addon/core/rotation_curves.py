@@ -226,6 +226,20 @@ class Squad(RotationCurve):
             out[..., k] = w1 * p[k] + w2 * s[k]
         return out / np.linalg.norm(out, axis=-1, keepdims=True)
 
+    def speed(self, t) -> np.ndarray:
+        """Angular speed |omega| (rad per unit time), shape t.shape: the two arcs and the
+        slerp between them with their first derivatives, component-major, in one pass (the
+        arc-length integrand; the jets' numbers to rounding)."""
+        seg, t = self._locate(t, "right")
+        shape = np.shape(t)
+        seg, t = seg.reshape(-1), t.reshape(-1)
+        h = np.diff(self._breaks)[seg]
+        u = (t - self._breaks[seg]) / h
+        p, dp = _arc_slopes(self._fast[0], seg, u)
+        s, ds = _arc_slopes(self._fast[1], seg, u)
+        q, dq = _slerp_rows_slope(p, dp, s, ds, 2.0 * u * (1.0 - u), 2.0 - 4.0 * u)
+        return (2.0 * np.sqrt(np.einsum("kn,kn->n", dq, dq) / np.einsum("kn,kn->n", q, q)) / h).reshape(shape)
+
     def _jets(self, t, order, side):
         seg, t = self._locate(t, side)
         u = _local(self._breaks, seg, t, order)
@@ -251,6 +265,16 @@ def _arc_values(table: tuple, seg: np.ndarray, u: np.ndarray) -> list[np.ndarray
     a = theta[seg] * u
     c, s = np.cos(a), np.sin(a)
     return [c * start[k][seg] + s * side[k][seg] for k in range(4)]
+
+
+def _arc_slopes(table: tuple, seg: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``_arc_values`` (4, N) and their derivatives d/du (4, N)."""
+    theta, start, side = table
+    th = theta[seg]
+    a = th * u
+    c, s = np.cos(a), np.sin(a)
+    p0, p1 = np.stack([x[seg] for x in start]), np.stack([x[seg] for x in side])
+    return c * p0 + s * p1, th * (c * p1 - s * p0)
 
 
 def _slerp_rows(a: np.ndarray, b: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -296,6 +320,18 @@ class SphericalCatmullRom(RotationCurve):
         seg, t = seg.reshape(-1), t.reshape(-1)
         u = (t - self._breaks[seg]) / np.diff(self._breaks)[seg]
         return _catmull_rom_values(self._fast, seg, u).T.reshape(shape + (4,))
+
+    def speed(self, t) -> np.ndarray:
+        """Angular speed |omega| (rad per unit time), shape t.shape: the de Casteljau slerps
+        with their first derivatives, component-major, in one pass (the arc-length
+        integrand; the jets' numbers to rounding)."""
+        seg, t = self._locate(t, "right")
+        shape = np.shape(t)
+        seg, t = seg.reshape(-1), t.reshape(-1)
+        h = np.diff(self._breaks)[seg]
+        u = (t - self._breaks[seg]) / h
+        q, dq = _catmull_rom_slopes(self._fast, seg, u)
+        return (2.0 * np.sqrt(np.einsum("kn,kn->n", dq, dq) / np.einsum("kn,kn->n", q, q)) / h).reshape(shape)
 
     def _jets(self, t, order, side):
         seg, t = self._locate(t, side)
@@ -369,6 +405,84 @@ def _catmull_rom_values(fast: tuple, seg: np.ndarray, u: np.ndarray) -> np.ndarr
     return q / np.sqrt(np.einsum("...kn,...kn->...n", q, q))[..., None, :]
 
 
+def _series_g() -> np.ndarray:
+    """Coefficients c (n, i) of N(v, phi) = v cos(v phi) sin(phi) - sin(v phi) cos(phi)
+    = sum_n phi^(2n+1) (-1)^n sum_i c[n, i] v^(2i+1), for n = 1 .. 5."""
+    from math import factorial as f
+
+    out = np.zeros((5, 6))
+    for n in range(1, 6):
+        for i in range(n + 1):
+            j = n - i
+            out[n - 1, i] = (-1) ** n * (1 / (f(2 * i) * f(2 * j + 1)) - 1 / (f(2 * i + 1) * f(2 * j)))
+    return out
+
+
+_G_SERIES = _series_g()
+_G_SMALL = 0.05  # rad: below, G(v, phi) by its series (the closed form cancels as phi^2)
+
+
+def _g_weight(v: np.ndarray, phi: np.ndarray, sin_phi: np.ndarray) -> np.ndarray:
+    """G(v, phi) = d/dphi (sin(v phi) / sin(phi)) / sin(phi), smooth to phi = 0 (v (1 - v^2) / 3
+    there): the slerp weight's response to the angle, per unit of -d(a . b)."""
+    small = phi < _G_SMALL
+    with np.errstate(invalid="ignore", divide="ignore"):
+        direct = (v * np.cos(v * phi) * sin_phi - np.sin(v * phi) * np.cos(phi)) / sin_phi**3
+    if not small.any():
+        return direct
+    vs, ps = v[small], phi[small]
+    v2, p2 = vs * vs, ps * ps
+    acc = np.zeros_like(vs)
+    for n in range(_G_SERIES.shape[0] - 1, -1, -1):  # sum_n N_n(v) phi^(2n - 2), Horner in phi^2
+        c = _G_SERIES[n]
+        poly = np.zeros_like(vs)
+        for i in range(n + 1, -1, -1):
+            poly = poly * v2 + c[i]
+        acc = acc * p2 + poly * vs
+    ratio = np.where(ps > 0, ps / np.where(ps > 0, np.sin(ps), 1.0), 1.0)
+    direct[small] = acc * ratio**3
+    return direct
+
+
+def _slerp_rows_slope(a, da, b, db, u, du=1.0):
+    """``_slerp_rows`` and its derivative in x, for ends a, b (..., 4, n) moving at da, db
+    (d/dx) and the slerp's parameter u (n,) at du (d/dx): r = w1 a + w2 b,
+    w1 = sin((1 - u) phi) / sin(phi), w2 = sin(u phi) / sin(phi), phi = acos(a . b), with
+    dw = dw/du du + G d(a . b)/dx (``_g_weight``)."""
+    dot = np.einsum("...kn,...kn->...n", a, b)
+    phi = np.arccos(np.clip(dot, -1.0, 1.0))
+    sin_phi = np.sin(phi)
+    tiny = sin_phi < 1e-12
+    inv = 1.0 / np.where(tiny, 1.0, sin_phi)
+    w1 = np.where(tiny, 1.0 - u, np.sin((1.0 - u) * phi) * inv)
+    w2 = np.where(tiny, u, np.sin(u * phi) * inv)
+    ratio = np.where(tiny, 1.0, phi * inv)
+    ddot = np.einsum("...kn,...kn->...n", da, b) + np.einsum("...kn,...kn->...n", a, db)
+    uu = np.broadcast_to(u, phi.shape)
+    dw1 = -ratio * np.cos((1.0 - u) * phi) * du - _g_weight(1.0 - uu, phi, sin_phi) * ddot
+    dw2 = ratio * np.cos(u * phi) * du - _g_weight(uu, phi, sin_phi) * ddot
+    out = w1[..., None, :] * a
+    out += w2[..., None, :] * b
+    slope = dw1[..., None, :] * a + w1[..., None, :] * da + dw2[..., None, :] * b + w2[..., None, :] * db
+    return out, slope
+
+
+def _catmull_rom_slopes(fast: tuple, seg: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Quaternions (4, N), unnormalized (unit to rounding), and their derivatives d/du (4, N)
+    of the Catmull-Rom value tables ``fast`` on segments seg (N,) at local parameters u (N,)."""
+    theta, start, side_r = fast
+    th = theta[..., seg]  # (3, N)
+    a = th * u
+    c, s = np.cos(a)[..., None, :], np.sin(a)[..., None, :]
+    p0, p1 = start[..., seg], side_r[..., seg]
+    level = c * p0 + s * p1
+    slope = th[..., None, :] * (c * p1 - s * p0)
+    while level.shape[-3] > 1:
+        level, slope = _slerp_rows_slope(level[..., :-1, :, :], slope[..., :-1, :, :], level[..., 1:, :, :],
+                                         slope[..., 1:, :, :], u)
+    return level[..., 0, :, :], slope[..., 0, :, :]
+
+
 class ConstantAngularSpeed(RotationCurve):
     """Any rotation curve re-timed to constant angular speed over the same domain.
 
@@ -416,7 +530,7 @@ class ConstantAngularSpeed(RotationCurve):
         edges = np.unique(np.concatenate([self.table.panel_t, np.asarray(self.curve.breakpoints, dtype=float)]))
         edges = edges[(edges >= a) & (edges <= b)]
         nodes = np.unique(np.concatenate([edges, 0.5 * (edges[1:] + edges[:-1])]))
-        s_nodes = self.table.s(nodes)
+        s_nodes = self._distances(nodes)
         slopes = self._node_slopes(nodes)  # (right, left), each (sigma, 1/sigma, -sigma'/sigma^3) per node
         exact = np.full(nodes.size - 1, np.nan)  # table.t at each interval's midpoint, once known
         limit = max(tol, 1e-13) * (b - a)
@@ -443,6 +557,17 @@ class ConstantAngularSpeed(RotationCurve):
             exact = np.full(nodes.size - 1, np.nan)
             exact[kept] = was[origin[:-1][kept]]
         self._inverse = data
+
+    def _distances(self, nodes: np.ndarray) -> np.ndarray:
+        """table.s at increasing nodes: at a panel's start it is the table's own cumulative
+        entry (what table.s gives there, 0 from the panel's start), elsewhere table.s."""
+        table = self.table
+        edge = np.clip(np.searchsorted(table.panel_t, nodes), 0, table.n_panels - 1)
+        at_edge = table.panel_t[edge] == nodes
+        s = np.empty(nodes.size)
+        s[at_edge] = table.panel_s[edge[at_edge]]
+        s[~at_edge] = table.s(nodes[~at_edge])
+        return s
 
     def _node_slopes(self, nodes: np.ndarray) -> tuple:
         """Per node, from the right and from the left: (sigma, 1/sigma, -sigma'/sigma^3), the
