@@ -46,10 +46,20 @@ _CHEB_X = 0.5 * (1.0 - np.cos(np.pi * np.arange(_GUESS_DEGREE + 1) / _GUESS_DEGR
 # agree while both are wrong. The values at the panel's ends, against the extrapolation of the
 # Gauss interpolant, bound what lies there: (1 - x_last) / 2 times the mismatch. Used through the
 # speed protocol only: the exact Bezier path puts panel edges at its kinks (``dips``).
-_GL_ENDS = np.polynomial.polynomial.polyvander(np.array([0.0, 1.0]), _GL_ORDER - 1) @ np.linalg.inv(
+_GL_END_X = np.array([0.0, 1.0])
+_GL_ENDS = np.polynomial.polynomial.polyvander(_GL_END_X, _GL_ORDER - 1) @ np.linalg.inv(
     np.polynomial.polynomial.polyvander(_GL_X, _GL_ORDER - 1)
 )  # (2, k): the Gauss-node interpolant's value at x = 0 and x = 1
-_GL_X_ENDS = np.concatenate([_GL_X, [0.0, 1.0]])
+_GL_X_ENDS = np.concatenate([_GL_X, _GL_END_X])
+# A curve's own protocol speed takes its right end a hair inside (1 - 2^-40): a panel that
+# ends at a breakpoint then sees its own segment's speed, not the next one's (``speed(t)``
+# at a joint is the right side's), so a speed that jumps at the joints (slerp) is not
+# halved towards each of them. (Not the modelled Bezier fallback, whose results stay.)
+_GL_END_X_IN = np.array([0.0, 1.0 - 2.0**-40])
+_GL_ENDS_IN = np.polynomial.polynomial.polyvander(_GL_END_X_IN, _GL_ORDER - 1) @ np.linalg.inv(
+    np.polynomial.polynomial.polyvander(_GL_X, _GL_ORDER - 1)
+)
+_GL_X_ENDS_IN = np.concatenate([_GL_X, _GL_END_X_IN])
 _GL_BLIND = 0.5 * (1.0 - _GL_X[-1])  # a kink's divergence grows at least linearly from it
 
 
@@ -628,13 +638,14 @@ class ArcLengthTable:
         largest speed seen, and (``ends``) a bound (P,) of what the Gauss nodes cannot see at
         the panel's ends (else zeros)."""
         data = self._kernel.panel_data(lo, width, seg)
-        nodes = _GL_X_ENDS if ends else _GL_X
+        inside = ends and not getattr(self._kernel, "modelled", True)
+        nodes = (_GL_X_ENDS_IN if inside else _GL_X_ENDS) if ends else _GL_X
         vals = self._kernel.g(data, np.broadcast_to(nodes, (lo.size, nodes.size)))
         blind = np.zeros(lo.size)
         if ends:
             vals, end_vals = vals[:, :_GL_ORDER], vals[:, _GL_ORDER:]
             if np.isfinite(end_vals).all():
-                blind = _GL_BLIND * np.abs(vals @ _GL_ENDS.T - end_vals).sum(axis=1)
+                blind = _GL_BLIND * np.abs(vals @ (_GL_ENDS_IN if inside else _GL_ENDS).T - end_vals).sum(axis=1)
         if not np.isfinite(vals).all():
             raise ValueError("curve.speed returned NaN or infinity inside the domain; check the curve's data")
         if (vals < 0).any():
