@@ -422,26 +422,28 @@ _G_SERIES = _series_g()
 _G_SMALL = 0.05  # rad: below, G(v, phi) by its series (the closed form cancels as phi^2)
 
 
-def _g_weight(v: np.ndarray, phi: np.ndarray, sin_phi: np.ndarray) -> np.ndarray:
+def _g_weight(v: np.ndarray, phi: np.ndarray, sin_phi: np.ndarray, cos_phi: np.ndarray, cos_v: np.ndarray,
+              sin_v: np.ndarray) -> np.ndarray:
     """G(v, phi) = d/dphi (sin(v phi) / sin(phi)) / sin(phi), smooth to phi = 0 (v (1 - v^2) / 3
-    there): the slerp weight's response to the angle, per unit of -d(a . b)."""
+    there): the slerp weight's response to the angle, per unit of -d(a . b); cos_v, sin_v
+    are cos(v phi), sin(v phi)."""
     small = phi < _G_SMALL
     with np.errstate(invalid="ignore", divide="ignore"):
-        direct = (v * np.cos(v * phi) * sin_phi - np.sin(v * phi) * np.cos(phi)) / sin_phi**3
+        out = (v * cos_v * sin_phi - sin_v * cos_phi) / (sin_phi * sin_phi * sin_phi)
     if not small.any():
-        return direct
+        return out
     vs, ps = v[small], phi[small]
     v2, p2 = vs * vs, ps * ps
     acc = np.zeros_like(vs)
     for n in range(_G_SERIES.shape[0] - 1, -1, -1):  # sum_n N_n(v) phi^(2n - 2), Horner in phi^2
         c = _G_SERIES[n]
         poly = np.zeros_like(vs)
-        for i in range(n + 1, -1, -1):
-            poly = poly * v2 + c[i]
+        for k in range(n + 1, -1, -1):
+            poly = poly * v2 + c[k]
         acc = acc * p2 + poly * vs
     ratio = np.where(ps > 0, ps / np.where(ps > 0, np.sin(ps), 1.0), 1.0)
-    direct[small] = acc * ratio**3
-    return direct
+    out[small] = acc * ratio**3
+    return out
 
 
 def _slerp_rows_slope(a, da, b, db, u, du=1.0):
@@ -449,21 +451,26 @@ def _slerp_rows_slope(a, da, b, db, u, du=1.0):
     (d/dx) and the slerp's parameter u (n,) at du (d/dx): r = w1 a + w2 b,
     w1 = sin((1 - u) phi) / sin(phi), w2 = sin(u phi) / sin(phi), phi = acos(a . b), with
     dw = dw/du du + G d(a . b)/dx (``_g_weight``)."""
-    dot = np.einsum("...kn,...kn->...n", a, b)
-    phi = np.arccos(np.clip(dot, -1.0, 1.0))
+    cos_phi = np.clip(np.einsum("...kn,...kn->...n", a, b), -1.0, 1.0)
+    phi = np.arccos(cos_phi)
     sin_phi = np.sin(phi)
     tiny = sin_phi < 1e-12
     inv = 1.0 / np.where(tiny, 1.0, sin_phi)
-    w1 = np.where(tiny, 1.0 - u, np.sin((1.0 - u) * phi) * inv)
-    w2 = np.where(tiny, u, np.sin(u * phi) * inv)
+    v1, v2 = np.broadcast_to(1.0 - u, phi.shape), np.broadcast_to(u, phi.shape)
+    c1, s1 = np.cos(v1 * phi), np.sin(v1 * phi)
+    c2, s2 = np.cos(v2 * phi), np.sin(v2 * phi)
+    w1 = np.where(tiny, v1, s1 * inv)
+    w2 = np.where(tiny, v2, s2 * inv)
     ratio = np.where(tiny, 1.0, phi * inv)
     ddot = np.einsum("...kn,...kn->...n", da, b) + np.einsum("...kn,...kn->...n", a, db)
-    uu = np.broadcast_to(u, phi.shape)
-    dw1 = -ratio * np.cos((1.0 - u) * phi) * du - _g_weight(1.0 - uu, phi, sin_phi) * ddot
-    dw2 = ratio * np.cos(u * phi) * du - _g_weight(uu, phi, sin_phi) * ddot
+    dw1 = -ratio * c1 * du - _g_weight(v1, phi, sin_phi, cos_phi, c1, s1) * ddot
+    dw2 = ratio * c2 * du - _g_weight(v2, phi, sin_phi, cos_phi, c2, s2) * ddot
     out = w1[..., None, :] * a
     out += w2[..., None, :] * b
-    slope = dw1[..., None, :] * a + w1[..., None, :] * da + dw2[..., None, :] * b + w2[..., None, :] * db
+    slope = dw1[..., None, :] * a
+    slope += w1[..., None, :] * da
+    slope += dw2[..., None, :] * b
+    slope += w2[..., None, :] * db
     return out, slope
 
 
