@@ -278,6 +278,13 @@ def _targets(args, scene=None) -> list:
 def _check_bones(args) -> None:
     if getattr(args, "bones", None) and len(args.objects) != 1:
         raise CliError("--bones needs exactly one armature in --objects")
+    for option in ("objects", "bones"):
+        names = getattr(args, option, None) or []
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            kind = "bone" if option == "bones" else "object"
+            raise CliError(f"--{option} names the {kind} {', '.join(repr(n) for n in twice)} twice: give each "
+                           f"{kind} once")
 
 
 def _frames(opts: SimpleNamespace, args) -> None:

@@ -146,6 +146,12 @@ def _with_turns(owner, path: str, method: str, curve, frames: np.ndarray, evalua
                    f"({inner.size} in-between keys from Blender's playback)")
 
 
+def mode_name(owner) -> str:
+    """The Rotation Mode of ``owner`` (an object or a pose bone) as Blender's menu names it
+    ("XYZ Euler", "Quaternion (WXYZ)", "Axis Angle")."""
+    return owner.bl_rna.properties["rotation_mode"].enum_items[owner.rotation_mode].name
+
+
 _ROTATION_KINDS = {"rotation_euler": "Euler", "rotation_quaternion": "quaternion", "rotation_axis_angle": "axis-angle"}
 
 
@@ -218,7 +224,7 @@ def _check_keys_kind(ob, owner, path: str, fpath: str, keep_turns: bool, fcurves
         if other:
             raise SplineMotionError(
                 f"{label(owner)} has {' and '.join(other)} rotation keys, but its Rotation Mode was changed to "
-                f"{owner.rotation_mode.replace('_', ' ').title()}: set the mode back, or key the rotation in this mode")
+                f"{mode_name(owner)}: set the mode back, or key the rotation in this mode")
         return
     if not keep_turns:
         return
@@ -251,7 +257,7 @@ def check_target(ob, owner, opts, fcurves: FCurveIndex) -> None:
     fpath = owner.path_from_id(path)
     _check_keys_kind(ob, owner, path, fpath, _keeps_turns(owner, opts), fcurves)
     if is_bone(owner) and not fcurves.keyed(fpath, size):
-        raise SplineMotionError(f"{label(owner)} has no keys on {path} (its rotation mode is {owner.rotation_mode}); "
+        raise SplineMotionError(f"{label(owner)} has no keys on {path} (its Rotation Mode is {mode_name(owner)}); "
                                 "key it first")
 
 
@@ -324,7 +330,7 @@ def read_rotation_keys(ob, owner, opts, fcurves: FCurveIndex) -> RotationKeys:
         norm = np.linalg.norm(values, axis=1, keepdims=True)
         if (norm == 0).any():
             f = frames[int(np.argmax(norm[:, 0] == 0))]
-            raise SplineMotionError(f"'{owner.name}' has a zero quaternion key at frame {f:g}; it is not a rotation")
+            raise SplineMotionError(f"{label(owner)} has a zero quaternion key at frame {f:g}; it is not a rotation")
         quats = values / norm
     else:
         quats = _playback_quats(owner, path, values)
@@ -334,21 +340,93 @@ def read_rotation_keys(ob, owner, opts, fcurves: FCurveIndex) -> RotationKeys:
     return RotationKeys(path, size, fpath, _keeps_turns(owner, opts), evaluators, keyed, frames, values, quats)
 
 
+OVERSHOOT_RATIO = 1.5  # a key segment turning more than this times the keys' own turn ...
+OVERSHOOT_EXCESS = np.radians(10.0)  # ... and more than this (radians) beyond it swings off the keyed path
+HOLD = np.radians(0.01)  # radians: keys closer than this are a hold
+MEASURE_STEP = 0.25  # frames between the samples that measure a segment's turn (16 per segment at least)
+
+
+def _measure_grid(frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(grid, starts): sample frames over the keys (k,) (every key frame, a sample every
+    ``MEASURE_STEP`` frames and 16 per segment at least) and the index of each key but the
+    last in the grid, for ``np.add.reduceat`` of the sample-to-sample angles per segment."""
+    f0, f1 = float(frames[0]), float(frames[-1])
+    steps = f0 + MEASURE_STEP * np.arange(int(np.floor((f1 - f0) / MEASURE_STEP)) + 1)
+    grid = np.unique(np.concatenate([frames, steps[steps < f1], _segment_samples(frames, 16).ravel()]))
+    return grid, np.searchsorted(grid, frames[:-1])
+
+
+def segment_turns(quats: np.ndarray, starts: np.ndarray) -> np.ndarray:
+    """(..., m): the turn (radians) of each key segment: the sum of the angles between
+    consecutive samples quats (..., g, 4) on a ``_measure_grid`` (a lower bound of the turn
+    played, near it at a quarter frame)."""
+    from ..core.quaternion import angle_between
+
+    return np.add.reduceat(angle_between(quats[..., :-1, :], quats[..., 1:, :]), starts, axis=-1)
+
+
+def overshoot_warning(opts, owner, rk: RotationKeys, quats: np.ndarray, grid: np.ndarray,
+                      starts: np.ndarray) -> list[str]:
+    """A WARNING (``ops_retime._warning``) when the result of ``owner`` (rotations quats
+    (g, 4) at the ``_measure_grid`` frames ``grid``) swings off its keys: a key segment that
+    turns more than ``OVERSHOOT_RATIO`` times what its keys turn and more than
+    ``OVERSHOOT_EXCESS`` beyond it. The keys' turn is the angle between them (Slerp's), or
+    for Euler / axis-angle keys whose played turns are kept the turn Blender plays from the
+    keys, if more. A hold (keys less than ``HOLD`` apart) warns only when the result
+    strays more than ``OVERSHOOT_EXCESS`` from the held orientation (the drift within
+    holds is a known limit, README). B-Spline is not measured (it passes near the keys:
+    a key segment's turn is not the keys')."""
+    from ..core.quaternion import angle_between
+    from .ops_retime import _warning
+
+    if opts.method == "BSPLINE":  # it passes near the keys, not through them: its segments are not the keys'
+        return []
+    turn = segment_turns(quats, starts)
+    keys = angle_between(rk.quats[:-1], rk.quats[1:])
+    if rk.keep_turns:
+        played = _playback_quats(owner, rk.path, np.stack([e(grid) for e in rk.evaluators], axis=-1))
+        keys = np.maximum(keys, segment_turns(played, starts))
+    seg = np.minimum(np.searchsorted(rk.frames, grid, side="right") - 1, rk.frames.size - 2)
+    stray = np.maximum.reduceat(angle_between(quats, rk.quats[seg]), starts)  # (m,) from each segment's first key
+    hold = keys < HOLD
+    over = np.where(hold, stray > OVERSHOOT_EXCESS,
+                    (turn > OVERSHOOT_RATIO * keys) & (turn - keys > OVERSHOOT_EXCESS))
+    if not over.any():
+        return []
+    i = int(np.argmax(np.where(over, np.where(hold, stray, turn - keys), -np.inf)))
+    more = f" (and {int(over.sum()) - 1} more segment(s))" if over.sum() > 1 else ""
+    how = dict((m[0], m[1]) for m in properties.ROTATION_METHODS)[opts.method]
+    between = f"{label(owner)}: between the keys at frames {rk.frames[i]:g} and {rk.frames[i + 1]:g}"
+    what = (f"{between}, a hold, the smoothed rotation strays {np.degrees(stray[i]):.0f} degrees from the held "
+            "orientation" if hold[i] else
+            f"{between} the smoothed rotation turns {np.degrees(turn[i]):.0f} degrees, where the keys turn "
+            f"{np.degrees(keys[i]):.0f} degrees")
+    return _warning(opts, (
+        f"{what}{more}: with unevenly spaced keys {how} swings off the keyed path; add keys there, space the keys "
+        f"more evenly, or {_CLOSER.get(opts.method, 'use Squad or Slerp, which stay closer to it')}"))
+
+
+_CLOSER = {"SQUAD": "use Slerp, which follows the keys' own path"}  # the advice of ``overshoot_warning``
+
+
 def _smooth_curve(owner, opts, rk: RotationKeys):
-    """(curve, note): the rotation curve of the method through the keys, with the played
-    turns kept (``_with_turns``) and re-timed to constant angular speed when asked."""
+    """(curve, note, warnings): the rotation curve of the method through the keys, with the
+    played turns kept (``_with_turns``) and re-timed to constant angular speed when asked;
+    ``overshoot_warning`` of its path."""
     from ..core.rotation_curves import ConstantAngularSpeed
 
     curve = rotation_curve(opts.method, rk.frames, rk.quats)
     turns_note = ""
     if rk.keep_turns:
         curve, turns_note = _with_turns(owner, rk.path, opts.method, curve, rk.frames, rk.evaluators, rk.values)
+    grid, starts = _measure_grid(rk.frames)  # re-timing keeps the path: measured before it
+    warned = overshoot_warning(opts, owner, rk, curve(grid), grid, starts)
     if opts.constant_angular_speed:
         try:
             curve = ConstantAngularSpeed(curve)
         except ValueError as err:
             raise SplineMotionError(f"{label(owner)}: {err}") from None
-    return curve, turns_note
+    return curve, turns_note, warned
 
 
 def _channel_values(ob, owner, opts, rk: RotationKeys, curve, turns_note: str, fcurves: FCurveIndex | None = None):
@@ -373,6 +451,12 @@ def _channel_values(ob, owner, opts, rk: RotationKeys, curve, turns_note: str, f
             at = np.isin(t, frames)
             want = keyed[np.searchsorted(frames, t[at])]
             off = np.abs(out[at] - want).max() if at.any() else 0.0
+            if off > KEY_MATCH and opts.method == "BSPLINE":
+                raise SplineMotionError(
+                    f"B-Spline passes near the keys, not through them, so the smoothed rotation of {label(owner)} "
+                    f"cannot keep its keyed Euler values ({np.degrees(off):.3g} degrees off at a key); turn on "
+                    "Shortest Turns, or pick a method that passes through the keys (Catmull-Rom, Smooth (C2), "
+                    "Squad or Slerp)")
             if off > KEY_MATCH:
                 raise SplineMotionError(
                     f"the smoothed rotation of {label(owner)} cannot keep its keyed Euler values "
@@ -445,12 +529,12 @@ def _channel_keys(owner, rk: RotationKeys, times, vals, slope, slope_in) -> tupl
 
 def compute_keys(ob, owner, opts, rk: RotationKeys, fcurves: FCurveIndex | None = None):
     """(keys, frame range, note): the smoothed rotation keys of ``owner`` from its keys ``rk``."""
-    curve, turns_note = _smooth_curve(owner, opts, rk)
+    curve, turns_note, warned = _smooth_curve(owner, opts, rk)
     values = _channel_values(ob, owner, opts, rk, curve, turns_note, fcurves)
     pick = _sparse_keys(owner, opts, rk, values) if opts.key_mode == "SPARSE" else _dense_keys(opts, rk, values)
     times, vals, slope, slope_in, note = pick
     keys, written = _channel_keys(owner, rk, times, vals, slope, slope_in)
-    return keys, rk.span, note + written + ("; " + turns_note if turns_note else "")
+    return keys, rk.span, "; ".join([note + written, *([turns_note] if turns_note else []), *warned])
 
 
 def _plan(ob, opts, owner=None, fcurves: FCurveIndex | None = None) -> tuple[list[ChannelKeys], tuple[float, float],
@@ -523,10 +607,14 @@ def _compute_stack(opts, targets: list) -> list:
     quats = rotation_values_stack("catmull_rom", rk0.frames, np.stack([rk.quats for _ob, _o, rk, _f in targets]), grid)
     reference = np.stack([_first_key_value(ob, f0, owner, fc) for ob, owner, _rk, fc in targets])
     values = make_continuous(quats, reference=reference, axis=1)[:, np.searchsorted(grid, times)]
+    measure, starts = _measure_grid(rk0.frames)
+    played = rotation_values_stack("catmull_rom", rk0.frames, np.stack([rk.quats for _ob, _o, rk, _f in targets]),
+                                   measure)
     out = []
-    for (_ob, owner, rk, _fc), vals in zip(targets, values):
+    for (_ob, owner, rk, _fc), vals, bone_quats in zip(targets, values, played):
         keys, written = _channel_keys(owner, rk, times, vals, None, None)
-        out.append((keys, rk.span, note + written))
+        warned = overshoot_warning(opts, owner, rk, bone_quats, measure, starts)
+        out.append((keys, rk.span, "; ".join([note + written, *warned])))
     return out
 
 
