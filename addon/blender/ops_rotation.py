@@ -343,15 +343,18 @@ def read_rotation_keys(ob, owner, opts, fcurves: FCurveIndex) -> RotationKeys:
 OVERSHOOT_RATIO = 1.5  # a key segment turning more than this times the keys' own turn ...
 OVERSHOOT_EXCESS = np.radians(10.0)  # ... and more than this (radians) beyond it swings off the keyed path
 HOLD = np.radians(0.01)  # radians: keys closer than this are a hold
-MEASURE_STEP = 0.25  # frames between the samples that measure a segment's turn (16 per segment at least)
+MEASURE_STEP = 0.25  # frames between the samples that measure a segment's turn (16 per segment at least) ...
+MEASURE_SAMPLES = 200_000  # ... or, over a longer range, this many samples in all
 
 
 def _measure_grid(frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(grid, starts): sample frames over the keys (k,) (every key frame, a sample every
-    ``MEASURE_STEP`` frames and 16 per segment at least) and the index of each key but the
-    last in the grid, for ``np.add.reduceat`` of the sample-to-sample angles per segment."""
+    ``MEASURE_STEP`` frames, at most ``MEASURE_SAMPLES`` of these, and 16 per segment at
+    least) and the index of each key but the last in the grid, for ``np.add.reduceat`` of
+    the sample-to-sample angles per segment."""
     f0, f1 = float(frames[0]), float(frames[-1])
-    steps = f0 + MEASURE_STEP * np.arange(int(np.floor((f1 - f0) / MEASURE_STEP)) + 1)
+    step = max(MEASURE_STEP, (f1 - f0) / MEASURE_SAMPLES)
+    steps = f0 + step * np.arange(int(np.floor((f1 - f0) / step)) + 1)
     grid = np.unique(np.concatenate([frames, steps[steps < f1], _segment_samples(frames, 16).ravel()]))
     return grid, np.searchsorted(grid, frames[:-1])
 
