@@ -6,7 +6,8 @@ neighbours): the path Follow Path follows is not the stored points with the Hook
 (``read_curves.read_path`` refuses it). From Blender 4.3, ``Object.evaluated_geometry()``
 gives those moved points and recalculated handles (a Curves geometry, in the curve
 object's space): the path is read exactly from them, and checked against the evaluated
-polyline. Blender 4.2 has no such access: the path is refused, saying why and what to do.
+polyline. Blender 4.2 has no such access, and a curve with Bevel or Extrude evaluates to its
+bevelled mesh only: such paths are refused, saying why and what to do.
 """
 
 from __future__ import annotations
@@ -45,6 +46,15 @@ def _refusal(ob) -> SplineMotionError:
         "again (Blender 4.3 and later read such paths)")
 
 
+def _volume_refusal(ob) -> SplineMotionError:
+    return SplineMotionError(
+        f"a Hook moves points of the path '{ob.name}', and Blender then recalculates its Automatic, Vector and "
+        "Aligned handles from the moved points; with Bevel Depth, Extrude or a Bevel Object, Blender gives Python "
+        "only the bevelled mesh, not those handles, so the path cannot be read exactly: set Bevel Depth and "
+        "Extrude to 0 and clear the Bevel Object while you bake (Object Data > Geometry), or set the path's "
+        "handles to Free, or apply the Hook modifiers, and bake again")
+
+
 def read_hooked_path(ob, spline_index: int = 0, join: bool = False, depsgraph=None):
     """``read_curves.read_path(ob, spline_index, join)``, and where it refuses a hooked
     Bezier spline with handles other than Free (see the module docstring), the path read
@@ -61,6 +71,8 @@ def read_hooked_path(ob, spline_index: int = 0, join: bool = False, depsgraph=No
     geometry = ev.evaluated_geometry()  # keep it: its Curves live as long as it does
     geo = geometry.curves
     count = len(ob.data.splines)
+    if geo is None and rc._has_volume(ob.data):
+        raise _volume_refusal(ob) from None
     if geo is None or len(geo.curves) != count:
         raise _refusal(ob) from None
     matrix = np.array(ev.matrix_world, dtype=float)
@@ -76,7 +88,7 @@ def read_hooked_path(ob, spline_index: int = 0, join: bool = False, depsgraph=No
                                             rc._enum_idx(sp, "radius_interpolation"))
             parts = (spl, curve, tilt, radius, rc._samples(spl))
     spl, curve, tilt, radius, samples = parts
-    _check_polyline(ev, ob, curve, samples, counts, index, matrix)
+    _check_polyline(ev, ob, spl, curve, samples, counts, index, matrix)
     return rc.Path(curve, tilt, radius, spl.cyclic, spl.source, spl.kind, samples)
 
 
@@ -101,7 +113,7 @@ def _evaluated_spline(ob, geo, i: int):
     return spl
 
 
-def _check_polyline(ev, ob, curve, samples, counts, index, matrix) -> None:
+def _check_polyline(ev, ob, spl, curve, samples, counts, index, matrix) -> None:
     """Refuse unless Blender's evaluated polyline (the mesh of a curve without bevel or
     extrusion) lies on the path as read, at the parameters Blender samples."""
     data = ob.data
@@ -119,7 +131,9 @@ def _check_polyline(ev, ob, curve, samples, counts, index, matrix) -> None:
     start = int(np.sum(counts[:index]))
     ours = curve(samples)
     size = max(float(np.ptp(ours, axis=0).max()), 1e-9)
-    if verts.shape[0] != sum(counts) or np.abs(ours - verts[start:start + counts[index]]).max() > POINT_TOL * size:
+    mine = verts[start:start + counts[index]]
+    if verts.shape[0] != sum(counts) or max(float(np.abs(ours - mine).max()),
+                                            rc.vector_segment_gap(spl, curve, samples, mine)) > POINT_TOL * size:
         raise SplineMotionError(
             f"the hooked path '{ob.name}' as Blender evaluates it does not match its evaluated control points "
             "and handles; apply the Hook modifiers (or set the path's handles to Free) and bake again")

@@ -589,8 +589,12 @@ def read_path(ob, spline_index: int = 0, join: bool = False, depsgraph=None) -> 
     parts = []
     for i in indices:
         spl, ti, ri = read(i)
-        for hook in hooks:
-            _apply_hook(spl, hook, starts[i])
+        if hooks:
+            stored = [a.copy() for a in (spl.points, spl.left, spl.right) if a is not None]
+            for hook in hooks:
+                _apply_hook(spl, hook, starts[i])
+            if _recalculates(src.data.splines[i]) and _moved(stored, spl):
+                raise SplineMotionError(hook_recalc_message(name))
         _to_world(spl, matrix)
         curve, tilt, radius = _build(spl, ti, ri)
         parts.append((spl, curve, tilt, radius, _Once(lambda spl=spl: _samples(spl))))
@@ -741,6 +745,58 @@ def _apply_hook(spl: _Spline, hook: _Hook, start: int) -> None:
         arr[rows] += hook.strength * (arr[rows] @ lin.T + off - arr[rows])
 
 
+def hook_recalc_message(name: str) -> str:
+    """The refusal of a path whose hooked points make Blender recalculate its handles."""
+    return (
+        f"a Hook moves points of the path '{name}', and Blender then recalculates its Automatic, Vector and "
+        "Aligned handles from the moved points: such a path can be read only from Blender 4.3 on, one spline at a "
+        "time, with Hooks as its only modifiers. Set the path's handles to Free (Edit Mode: select all, V > Free; "
+        "they then stay where they are and move only with the Hook), or apply the Hook modifiers, and bake again"
+    )
+
+
+def _recalculates(sp) -> bool:
+    """True for a Bezier spline with a handle that Blender recalculates from the points
+    (any type but Free: Automatic, Auto Clamped, Vector, Aligned)."""
+    if sp.type != "BEZIER":
+        return False
+    bp = sp.bezier_points
+    free = _enum_value(bpy.types.BezierSplinePoint, "handle_left_type", "FREE")
+    n = len(bp)
+    return bool(np.any(_get(bp, "handle_left_type", n, dtype=np.uint8) != free)
+                or np.any(_get(bp, "handle_right_type", n, dtype=np.uint8) != free))
+
+
+def _moved(stored: list[np.ndarray], spl: _Spline) -> bool:
+    """True when the hooks moved any point or handle of ``spl`` (object space) by more
+    than float32 rounding of its size."""
+    now = [a for a in (spl.points, spl.left, spl.right) if a is not None]
+    size = max(float(np.ptp(np.concatenate(stored), axis=0).max()), 1.0)
+    return any(float(np.abs(a - b).max(initial=0.0)) > 1e-6 * size for a, b in zip(now, stored))
+
+
+def vector_segment_gap(spl: _Spline, curve, samples: np.ndarray, verts: np.ndarray) -> float:
+    """Largest distance from ``curve`` inside its Vector-Vector segments to the straight
+    line Blender draws there (Blender evaluates such a segment as one point, its start:
+    the drawn path, and Follow Path, run straight to the next point).
+
+    spl : the spline as read (its ``vector_segments`` mask (m,) of such segments).
+    samples : its Blender parameters (k,); verts : Blender's evaluated points (k, 3),
+    in the same space as ``curve``. 0.0 when there is no such segment.
+    """
+    vec = getattr(spl, "vector_segments", None)
+    if vec is None or not np.any(vec) or len(samples) < 2:
+        return 0.0
+    seg = np.flatnonzero(vec).astype(float)
+    j = np.searchsorted(samples, seg)
+    a, b = verts[j], verts[(j + 1) % len(samples)]
+    u = np.linspace(0.0, 1.0, 17)[1:-1]  # 15 inside points per segment
+    ours = curve((seg[:, None] + u[None, :]).ravel()).reshape(len(seg), len(u), -1)
+    ab = (b - a)[:, None, :]
+    w = np.clip(np.sum((ours - a[:, None, :]) * ab, axis=-1) / np.maximum(np.sum(ab * ab, axis=-1), 1e-300), 0, 1)
+    return float(np.linalg.norm(ours - (a[:, None, :] + w[..., None] * ab), axis=-1).max())
+
+
 def _has_volume(data) -> bool:
     return bool(data.bevel_depth or data.extrude or data.bevel_object is not None)
 
@@ -774,7 +830,8 @@ def _check_modifiers(src, ob, mods, indices, parts, read, count, matrix, hooks=(
                 s = s()
                 ours = curve(s)
                 size = max(float(np.ptp(ours, axis=0).max()), 1e-9)
-                if np.abs(ours - verts[starts[i] : starts[i + 1]]).max() > 1e-4 * size:
+                mine = verts[starts[i] : starts[i + 1]]
+                if max(float(np.abs(ours - mine).max()), vector_segment_gap(_spl, curve, s, mine)) > 1e-4 * size:
                     ok = False
     except RuntimeError:
         ok = False
