@@ -291,7 +291,10 @@ def _keys_in_range(kp, f0: float, f1: float, known=None) -> tuple[np.ndarray, sl
 
 def _channel_parts(ob, channels: list[tuple[str, int]], f0: float, f1: float, rows, written=None) -> list:
     """What the fingerprints hash, channel by channel: "missing", or the F-curve's mute
-    and modifier count and the bytes of ``rows(kp, co, inside)`` (arrays of its keys)."""
+    and modifier count and the bytes of ``rows(kp, co, inside, ends_play)`` (arrays of
+    its keys; ``ends_play``: the F-curve's extrapolation is not Constant or it has
+    modifiers, so its first and last keys' outer handles and the last key's
+    interpolation may play)."""
     chans = anim.channels(ob) if ob.animation_data else None
     parts = []
     for data_path, index in channels:
@@ -301,7 +304,8 @@ def _channel_parts(ob, channels: list[tuple[str, int]], f0: float, f1: float, ro
             continue
         kp = fc.keyframe_points
         co, inside = _keys_in_range(kp, f0, f1, (written or {}).get((data_path, index)))
-        parts += [fc.mute, len(fc.modifiers)] + [r.tobytes() for r in rows(kp, co, inside)]
+        ends_play = fc.extrapolation != "CONSTANT" or len(fc.modifiers) > 0
+        parts += [fc.mute, len(fc.modifiers)] + [r.tobytes() for r in rows(kp, co, inside, ends_play)]
     return parts
 
 
@@ -312,17 +316,23 @@ def keys_fingerprint(ob, channels: list[tuple[str, int]], f0: float, f1: float, 
     ELASTIC); Back's overshoot, Elastic's amplitude and period of those keys; the right
     handle of a Bezier key and the left handle of a key after one (of a first Bezier key:
     its extrapolation). Handle types, and easing on Constant, Linear or Bezier keys, play
-    nothing and are not hashed (an edit of them does not read as a hand edit). A bake's
+    nothing and are not hashed (an edit of them does not read as a hand edit); neither
+    do, on an F-curve with Constant extrapolation and no modifiers (no Cycles), the last
+    key's interpolation (and easing), its right handle and the first key's left handle
+    (with Linear extrapolation they set the slope beyond the keys and are hashed). A bake's
     LINEAR keys cost one enum read per channel (and no float read with ``written``:
     {(data path, index): ChannelKeys} just written, see ``_keys_in_range``). Starts with
     ``KEYS_V3``."""
     from .easing import BACK, EASING_TYPES, ELASTIC, direction
 
     bezier = bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items["BEZIER"].value
+    linear = bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items["LINEAR"].value
     eased_types = np.array(sorted(EASING_TYPES.values()), np.uint8)
 
-    def rows(kp, co, inside):
+    def rows(kp, co, inside, ends_play=True):
         interp_all = _key_field(kp, "interpolation", 1, np.uint8)
+        if not ends_play and interp_all.size:
+            interp_all[-1] = linear  # the last key's interpolation plays nothing: one value for all
         interp = interp_all[inside]
         out = [co[inside], interp]
         eased = np.isin(interp, eased_types)
@@ -335,7 +345,7 @@ def keys_fingerprint(ob, channels: list[tuple[str, int]], f0: float, f1: float, 
                     out += [np.where(used, _key_field(kp, a, 1, np.float32)[inside], 0).astype(np.float32)
                             for a in attrs]
         right = interp_all == bezier
-        left = np.concatenate([right[:1], right[:-1]])  # after a Bezier key; a first Bezier key extrapolates
+        left = np.concatenate([right[:1] & ends_play, right[:-1]])  # after a Bezier key; a first one extrapolates
         if right[inside].any() or left[inside].any():
             for a, used in (("handle_left", left), ("handle_right", right)):
                 out.append(np.where(used[:, None], _key_field(kp, a, 2, np.float32), 0).astype(np.float32)[inside])
@@ -353,7 +363,7 @@ def _keys_fingerprint_v2(ob, channels: list[tuple[str, int]], f0: float, f1: flo
     bezier = enum["BEZIER"].value
     params = (enum["BACK"].value, enum["ELASTIC"].value)
 
-    def rows(kp, co, inside):
+    def rows(kp, co, inside, _ends_play=True):
         interp = _key_field(kp, "interpolation", 1, np.uint8)[inside]
         out = [co[inside], interp] + [_key_field(kp, a, 1, np.uint8)[inside]
                                       for a in ("easing", "handle_left_type", "handle_right_type")]
@@ -370,7 +380,7 @@ def _keys_fingerprint_v1(ob, channels: list[tuple[str, int]], f0: float, f1: flo
     """The fingerprint recipes stored before ``KEYS_V2`` (co, both handles and
     interpolation of every key in range), to compare files baked by earlier versions."""
 
-    def rows(kp, co, inside):
+    def rows(kp, co, inside, _ends_play=True):
         return [co[inside]] + [_key_field(kp, a, 2, np.float32)[inside] for a in ("handle_left", "handle_right")] + [
             _key_field(kp, "interpolation", 1, np.int32)[inside]]
 
