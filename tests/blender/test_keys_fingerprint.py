@@ -213,3 +213,47 @@ def test_in_nla_tweak_mode_a_hand_edit_of_the_baked_keys_is_kept(scene):
     edit_road(road)
     assert bpy.ops.spline_motion.update_bakes() == {"FINISHED"}
     assert anim.channels(car).find("location", 0).keyframe_points[20].co.y == edited
+
+
+def _plays(ob, f0: float, f1: float):
+    """Every location channel evaluated by Blender from 10 frames before to 10 after."""
+    import numpy as np
+
+    frames = np.arange(f0 - 10.0, f1 + 10.001, 0.25)
+    return np.array([[fc.evaluate(f) for f in frames] for fc in anim.channels(ob) if fc.data_path == "location"])
+
+
+@pytest.mark.parametrize("keys", ["EVERY", "SPARSE"])
+@pytest.mark.parametrize("extrapolation", ["CONSTANT", "LINEAR"])
+@pytest.mark.parametrize("edit", ["last key CONSTANT", "last key BEZIER", "first key's left handle",
+                                  "last key's right handle"])
+def test_the_ends_of_the_keys_count_only_where_the_extrapolation_plays_them(scene, keys, extrapolation, edit):
+    """The last key's interpolation and right handle and the first key's left handle play
+    only the extrapolation: with Constant extrapolation nothing (before: read EDITED), with
+    Linear the slope beyond the keys where Blender uses them (measured): EDITED exactly
+    when what Blender plays, inside or outside the range, changed."""
+    road = bezier_path(scene)
+    car = bpy.data.objects.new("Car", None)
+    scene.collection.objects.link(car)
+    select([car], road)
+    assert bpy.ops.spline_motion.bake_along_curve(key_mode=keys) == {"FINISHED"}
+    r = car.spline_motion_bakes[0]
+    for fc in anim.channels(car):
+        fc.extrapolation = extrapolation
+    _store_digest(car)
+    assert _state(scene, car) == recipes.UP_TO_DATE
+    before = _plays(car, r.frame_start, r.frame_end)
+    for fc in anim.channels(car):
+        kp = fc.keyframe_points
+        if edit.startswith("last key "):
+            kp[-1].interpolation = edit.split()[-1]
+        elif edit == "first key's left handle":
+            kp[0].handle_left_type = "FREE"
+            kp[0].handle_left.y += 0.7
+        else:
+            kp[-1].handle_right_type = "FREE"
+            kp[-1].handle_right.y += 0.7
+    changed = bool(abs(_plays(car, r.frame_start, r.frame_end) - before).max() > 1e-6)
+    if extrapolation == "CONSTANT":
+        assert not changed  # measured: plays nothing ...
+    assert _state(scene, car) == (recipes.EDITED if changed else recipes.UP_TO_DATE)
