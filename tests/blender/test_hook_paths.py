@@ -193,3 +193,27 @@ def test_a_hook_not_moved_yet_bakes_on_every_line(scene, handles):
     select([car], road)
     assert bpy.ops.spline_motion.bake_along_curve() == {"FINISHED"}
     _assert_plays_follow_path(scene, road, car)
+
+
+@pytest.mark.parametrize("handles", ["VECTOR", "AUTOMATIC"])
+def test_moving_the_hook_again_re_bakes_on_the_new_path(scene, handles):
+    """Update Bakes after the hook's Empty moves again: the bake reads CHANGED, and the
+    re-bake plays on Follow Path's new path (before, with Vector handles, it re-baked
+    as wrong as the first bake)."""
+    from addon.blender import recipes
+
+    road = _hooked_road(handles)
+    car = _car()
+    select([car], road)
+    if not HAS_GEOMETRY:  # 4.2: nothing baked, so nothing to update
+        _assert_refused("recalculates", "V > Free")
+        assert not car.spline_motion_bakes and not bpy.ops.spline_motion.update_bakes.poll()
+        return
+    assert bpy.ops.spline_motion.bake_along_curve() == {"FINISHED"}
+    hook = next(o for o in bpy.data.objects if o.type == "EMPTY")
+    hook.location += Vector((-0.5, 0.6, -0.3))
+    bpy.context.view_layer.update()
+    assert recipes.state(scene, car, car.spline_motion_bakes[0]) == recipes.CHANGED
+    assert bpy.ops.spline_motion.update_bakes() == {"FINISHED"}
+    assert recipes.state(scene, car, car.spline_motion_bakes[0]) == recipes.UP_TO_DATE
+    _assert_plays_follow_path(scene, road, car)
