@@ -593,7 +593,7 @@ def read_path(ob, spline_index: int = 0, join: bool = False, depsgraph=None) -> 
             stored = [a.copy() for a in (spl.points, spl.left, spl.right) if a is not None]
             for hook in hooks:
                 _apply_hook(spl, hook, starts[i])
-            if _recalculates(src.data.splines[i]) and _moved(stored, spl):
+            if _recalculated(src.data.splines[i], stored, spl):
                 raise SplineMotionError(hook_recalc_message(name))
         _to_world(spl, matrix)
         curve, tilt, radius = _build(spl, ti, ri)
@@ -755,24 +755,42 @@ def hook_recalc_message(name: str) -> str:
     )
 
 
-def _recalculates(sp) -> bool:
-    """True for a Bezier spline with a handle that Blender recalculates from the points
-    (any type but Free: Automatic, Auto Clamped, Vector, Aligned)."""
+def _recalculated(sp, stored: list[np.ndarray], spl: _Spline) -> bool:
+    """True when Blender recalculates, after the hooks moved ``spl`` (object space; the
+    arrays ``stored`` before), a handle of the Bezier spline ``sp`` to other than where
+    the hooks put it: an Automatic or Vector handle of a point that moved or whose
+    neighbour did, or an Aligned handle (its other one not Free) no longer opposite its
+    other one (Blender's ``calchandleNurb_intern``: a point moved with both its handles by
+    the Hook's affine map keeps them aligned)."""
     if sp.type != "BEZIER":
         return False
     bp = sp.bezier_points
-    free = _enum_value(bpy.types.BezierSplinePoint, "handle_left_type", "FREE")
     n = len(bp)
-    return bool(np.any(_get(bp, "handle_left_type", n, dtype=np.uint8) != free)
-                or np.any(_get(bp, "handle_right_type", n, dtype=np.uint8) != free))
-
-
-def _moved(stored: list[np.ndarray], spl: _Spline) -> bool:
-    """True when the hooks moved any point or handle of ``spl`` (object space) by more
-    than float32 rounding of its size."""
-    now = [a for a in (spl.points, spl.left, spl.right) if a is not None]
+    enum = {k: _enum_value(bpy.types.BezierSplinePoint, "handle_left_type", k) for k in ("FREE", "VECTOR", "AUTO",
+                                                                                            "ALIGNED")}
+    hl = _get(bp, "handle_left_type", n, dtype=np.uint8)
+    hr = _get(bp, "handle_right_type", n, dtype=np.uint8)
     size = max(float(np.ptp(np.concatenate(stored), axis=0).max()), 1.0)
-    return any(float(np.abs(a - b).max(initial=0.0)) > 1e-6 * size for a, b in zip(now, stored))
+    tol = 1e-6 * size
+    moved = np.abs(spl.points - stored[0]).max(axis=1) > tol
+    near = moved.copy()
+    if n > 1:
+        near[1:] |= moved[:-1]
+        near[:-1] |= moved[1:]
+        if spl.cyclic:
+            near[0] |= moved[-1]
+            near[-1] |= moved[0]
+    auto = np.isin(hl, (enum["AUTO"], enum["VECTOR"])) | np.isin(hr, (enum["AUTO"], enum["VECTOR"]))
+    if np.any(auto & near):
+        return True
+    aligned = ((hl == enum["ALIGNED"]) | (hr == enum["ALIGNED"])) & (hl != enum["FREE"]) & (hr != enum["FREE"])
+    if not aligned.any():
+        return False
+    d1, d2 = spl.left[aligned] - spl.points[aligned], spl.right[aligned] - spl.points[aligned]
+    n1, n2 = np.linalg.norm(d1, axis=1), np.linalg.norm(d2, axis=1)
+    cross = np.linalg.norm(np.cross(d1, d2), axis=1)
+    off = (cross > 1e-5 * n1 * n2) | (np.sum(d1 * d2, axis=1) > 0)
+    return bool(np.any(off & (n1 > tol) & (n2 > tol)))
 
 
 def vector_segment_gap(spl: _Spline, curve, samples: np.ndarray, verts: np.ndarray) -> float:

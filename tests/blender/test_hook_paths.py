@@ -145,11 +145,13 @@ def _assert_plays_follow_path(scene, road, car):
 @pytest.mark.parametrize("with_handles", [True, False], ids=["point+handles", "point only"])
 def test_a_hook_on_recalculated_handles_bakes_on_the_path_blender_plays(scene, handles, with_handles):
     """4.3 and later: on Follow Path's path (before: 0.09 / 0.37 off with Vector
-    handles); 4.2: refused, scene unchanged, saying what to do."""
+    handles); 4.2: refused, scene unchanged, saying what to do, except where Blender
+    recalculates nothing (Aligned handles moved with their point keep their alignment):
+    baked there too, on Follow Path's path."""
     road = _hooked_road(handles, with_handles)
     car = _car()
     select([car], road)
-    if not HAS_GEOMETRY:
+    if not HAS_GEOMETRY and not (handles == "ALIGNED" and with_handles):
         _assert_refused("recalculates", "V > Free", "apply the Hook")
         return
     assert bpy.ops.spline_motion.bake_along_curve() == {"FINISHED"}
