@@ -589,8 +589,12 @@ def read_path(ob, spline_index: int = 0, join: bool = False, depsgraph=None) -> 
     parts = []
     for i in indices:
         spl, ti, ri = read(i)
-        for hook in hooks:
-            _apply_hook(spl, hook, starts[i])
+        if hooks:
+            stored = [a.copy() for a in (spl.points, spl.left, spl.right) if a is not None]
+            for hook in hooks:
+                _apply_hook(spl, hook, starts[i])
+            if _recalculated(src.data.splines[i], stored, spl):
+                raise SplineMotionError(hook_recalc_message(name))
         _to_world(spl, matrix)
         curve, tilt, radius = _build(spl, ti, ri)
         parts.append((spl, curve, tilt, radius, _Once(lambda spl=spl: _samples(spl))))
@@ -741,6 +745,76 @@ def _apply_hook(spl: _Spline, hook: _Hook, start: int) -> None:
         arr[rows] += hook.strength * (arr[rows] @ lin.T + off - arr[rows])
 
 
+def hook_recalc_message(name: str) -> str:
+    """The refusal of a path whose hooked points make Blender recalculate its handles."""
+    return (
+        f"a Hook moves points of the path '{name}', and Blender then recalculates its Automatic, Vector and "
+        "Aligned handles from the moved points: such a path can be read only from Blender 4.3 on, one spline at a "
+        "time, with Hooks as its only modifiers. Set the path's handles to Free (Edit Mode: select all, V > Free; "
+        "they then stay where they are and move only with the Hook), or apply the Hook modifiers, and bake again"
+    )
+
+
+def _recalculated(sp, stored: list[np.ndarray], spl: _Spline) -> bool:
+    """True when Blender recalculates, after the hooks moved ``spl`` (object space; the
+    arrays ``stored`` before), a handle of the Bezier spline ``sp`` to other than where
+    the hooks put it: an Automatic or Vector handle of a point that moved or whose
+    neighbour did, or an Aligned handle (its other one not Free) no longer opposite its
+    other one (Blender's ``calchandleNurb_intern``: a point moved with both its handles by
+    the Hook's affine map keeps them aligned)."""
+    if sp.type != "BEZIER":
+        return False
+    bp = sp.bezier_points
+    n = len(bp)
+    enum = {k: _enum_value(bpy.types.BezierSplinePoint, "handle_left_type", k) for k in ("FREE", "VECTOR", "AUTO",
+                                                                                            "ALIGNED")}
+    hl = _get(bp, "handle_left_type", n, dtype=np.uint8)
+    hr = _get(bp, "handle_right_type", n, dtype=np.uint8)
+    size = max(float(np.ptp(np.concatenate(stored), axis=0).max()), 1.0)
+    tol = 1e-6 * size
+    moved = np.abs(spl.points - stored[0]).max(axis=1) > tol
+    near = moved.copy()
+    if n > 1:
+        near[1:] |= moved[:-1]
+        near[:-1] |= moved[1:]
+        if spl.cyclic:
+            near[0] |= moved[-1]
+            near[-1] |= moved[0]
+    auto = np.isin(hl, (enum["AUTO"], enum["VECTOR"])) | np.isin(hr, (enum["AUTO"], enum["VECTOR"]))
+    if np.any(auto & near):
+        return True
+    aligned = ((hl == enum["ALIGNED"]) | (hr == enum["ALIGNED"])) & (hl != enum["FREE"]) & (hr != enum["FREE"])
+    if not aligned.any():
+        return False
+    d1, d2 = spl.left[aligned] - spl.points[aligned], spl.right[aligned] - spl.points[aligned]
+    n1, n2 = np.linalg.norm(d1, axis=1), np.linalg.norm(d2, axis=1)
+    cross = np.linalg.norm(np.cross(d1, d2), axis=1)
+    off = (cross > 1e-5 * n1 * n2) | (np.sum(d1 * d2, axis=1) > 0)
+    return bool(np.any(off & (n1 > tol) & (n2 > tol)))
+
+
+def vector_segment_gap(spl: _Spline, curve, samples: np.ndarray, verts: np.ndarray) -> float:
+    """Largest distance from ``curve`` inside its Vector-Vector segments to the straight
+    line Blender draws there (Blender evaluates such a segment as one point, its start:
+    the drawn path, and Follow Path, run straight to the next point).
+
+    spl : the spline as read (its ``vector_segments`` mask (m,) of such segments).
+    samples : its Blender parameters (k,); verts : Blender's evaluated points (k, 3),
+    in the same space as ``curve``. 0.0 when there is no such segment.
+    """
+    vec = getattr(spl, "vector_segments", None)
+    if vec is None or not np.any(vec) or len(samples) < 2:
+        return 0.0
+    seg = np.flatnonzero(vec).astype(float)
+    j = np.searchsorted(samples, seg)
+    a, b = verts[j], verts[(j + 1) % len(samples)]
+    u = np.linspace(0.0, 1.0, 17)[1:-1]  # 15 inside points per segment
+    ours = curve((seg[:, None] + u[None, :]).ravel()).reshape(len(seg), len(u), -1)
+    ab = (b - a)[:, None, :]
+    w = np.clip(np.sum((ours - a[:, None, :]) * ab, axis=-1) / np.maximum(np.sum(ab * ab, axis=-1), 1e-300), 0, 1)
+    return float(np.linalg.norm(ours - (a[:, None, :] + w[..., None] * ab), axis=-1).max())
+
+
 def _has_volume(data) -> bool:
     return bool(data.bevel_depth or data.extrude or data.bevel_object is not None)
 
@@ -774,7 +848,8 @@ def _check_modifiers(src, ob, mods, indices, parts, read, count, matrix, hooks=(
                 s = s()
                 ours = curve(s)
                 size = max(float(np.ptp(ours, axis=0).max()), 1e-9)
-                if np.abs(ours - verts[starts[i] : starts[i + 1]]).max() > 1e-4 * size:
+                mine = verts[starts[i] : starts[i + 1]]
+                if max(float(np.abs(ours - mine).max()), vector_segment_gap(_spl, curve, s, mine)) > 1e-4 * size:
                     ok = False
     except RuntimeError:
         ok = False
