@@ -343,7 +343,7 @@ def read_rotation_keys(ob, owner, opts, fcurves: FCurveIndex) -> RotationKeys:
 OVERSHOOT_RATIO = 1.5  # a key segment turning more than this times the keys' own turn ...
 OVERSHOOT_EXCESS = np.radians(10.0)  # ... and more than this (radians) beyond it swings off the keyed path
 HOLD = np.radians(0.01)  # radians: keys closer than this are a hold
-MEASURE_STEP = 0.25  # frames between the samples that measure a segment's turn (16 per segment at least) ...
+MEASURE_STEP = 1.0  # frames between the samples that measure a segment's turn (16 per segment at least) ...
 MEASURE_SAMPLES = 200_000  # ... or, over a longer range, this many samples in all
 
 
@@ -354,7 +354,7 @@ def _measure_grid(frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     the sample-to-sample angles per segment."""
     f0, f1 = float(frames[0]), float(frames[-1])
     step = max(MEASURE_STEP, (f1 - f0) / MEASURE_SAMPLES)
-    steps = f0 + step * np.arange(int(np.floor((f1 - f0) / step)) + 1)
+    steps = np.ceil(f0) + step * np.arange(int(np.floor((f1 - np.ceil(f0)) / step)) + 1)  # whole frames
     grid = np.unique(np.concatenate([frames, steps[steps < f1], _segment_samples(frames, 16).ravel()]))
     return grid, np.searchsorted(grid, frames[:-1])
 
@@ -362,7 +362,7 @@ def _measure_grid(frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def segment_turns(quats: np.ndarray, starts: np.ndarray) -> np.ndarray:
     """(..., m): the turn (radians) of each key segment: the sum of the angles between
     consecutive samples quats (..., g, 4) on a ``_measure_grid`` (a lower bound of the turn
-    played, near it at a quarter frame)."""
+    played, near it at a frame or finer)."""
     from ..core.quaternion import angle_between
 
     return np.add.reduceat(angle_between(quats[..., :-1, :], quats[..., 1:, :]), starts, axis=-1)
@@ -610,9 +610,8 @@ def _compute_stack(opts, targets: list) -> list:
     quats = rotation_values_stack("catmull_rom", rk0.frames, np.stack([rk.quats for _ob, _o, rk, _f in targets]), grid)
     reference = np.stack([_first_key_value(ob, f0, owner, fc) for ob, owner, _rk, fc in targets])
     values = make_continuous(quats, reference=reference, axis=1)[:, np.searchsorted(grid, times)]
-    measure, starts = _measure_grid(rk0.frames)
-    played = rotation_values_stack("catmull_rom", rk0.frames, np.stack([rk.quats for _ob, _o, rk, _f in targets]),
-                                   measure)
+    # the turns are measured on the samples just evaluated (every key frame, 16 per segment, the key times)
+    measure, starts, played = grid, np.searchsorted(grid, rk0.frames[:-1]), quats
     out = []
     for (_ob, owner, rk, _fc), vals, bone_quats in zip(targets, values, played):
         keys, written = _channel_keys(owner, rk, times, vals, None, None)

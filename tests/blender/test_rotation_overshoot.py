@@ -186,7 +186,10 @@ def test_hold_that_swings_far_warns(scene, capfd):
     assert stray > 10
     m = re.search(r"frames 3 and 40, a hold, the smoothed rotation strays (\d+) degrees from the held", said[0])
     assert len(said) == 1 and m, said
-    assert abs(float(m.group(1)) - stray) <= 0.01 * stray + 1
+    # the figure is measured on whole frames (and 16 samples per segment): at least what Blender plays
+    # on whole frames, at most what it plays at any sub-frame
+    on_frames = max(math.degrees(angle(q, x90)) for q in played(scene, pb, 3, 40, step=1.0))
+    assert 0.99 * on_frames - 1 <= float(m.group(1)) <= stray + 1
 
 
 def test_bspline_on_euler_keys_says_it_passes_near_the_keys(scene):
