@@ -368,8 +368,21 @@ def segment_turns(quats: np.ndarray, starts: np.ndarray) -> np.ndarray:
     return np.add.reduceat(angle_between(quats[..., :-1, :], quats[..., 1:, :]), starts, axis=-1)
 
 
-def overshoot_warning(opts, owner, rk: RotationKeys, quats: np.ndarray, grid: np.ndarray,
-                      starts: np.ndarray) -> list[str]:
+def swing_figures(quats: np.ndarray, keys: np.ndarray, frames: np.ndarray, grid: np.ndarray,
+                  starts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(turn, stray), each (..., m): per key segment, the turn (radians) of the rotations
+    quats (..., g, 4) sampled at ``_measure_grid`` frames grid (g,), and their largest angle
+    from the segment's first key (keys (..., k, 4) at frames (k,)); vectorized over the
+    leading axes (bones smoothed together)."""
+    from ..core.quaternion import angle_between
+
+    seg = np.minimum(np.searchsorted(frames, grid, side="right") - 1, frames.size - 2)
+    stray = np.maximum.reduceat(angle_between(quats, keys[..., seg, :]), starts, axis=-1)
+    return segment_turns(quats, starts), stray
+
+
+def overshoot_warning(opts, owner, rk: RotationKeys, quats: np.ndarray | None, grid: np.ndarray,
+                      starts: np.ndarray, figures: tuple[np.ndarray, np.ndarray] | None = None) -> list[str]:
     """A WARNING (``ops_retime._warning``) when the result of ``owner`` (rotations quats
     (g, 4) at the ``_measure_grid`` frames ``grid``) swings off its keys: a key segment that
     turns more than ``OVERSHOOT_RATIO`` times what its keys turn and more than
@@ -378,19 +391,18 @@ def overshoot_warning(opts, owner, rk: RotationKeys, quats: np.ndarray, grid: np
     keys, if more. A hold (keys less than ``HOLD`` apart) warns only when the result
     strays more than ``OVERSHOOT_EXCESS`` from the held orientation (the drift within
     holds is a known limit, README). B-Spline is not measured (it passes near the keys:
-    a key segment's turn is not the keys')."""
+    a key segment's turn is not the keys'). ``figures``: ``swing_figures`` of quats when
+    already measured (then quats may be None)."""
     from ..core.quaternion import angle_between
     from .ops_retime import _warning
 
     if opts.method == "BSPLINE":  # it passes near the keys, not through them: its segments are not the keys'
         return []
-    turn = segment_turns(quats, starts)
+    turn, stray = figures if figures is not None else swing_figures(quats, rk.quats, rk.frames, grid, starts)
     keys = angle_between(rk.quats[:-1], rk.quats[1:])
     if rk.keep_turns:
         played = _playback_quats(owner, rk.path, np.stack([e(grid) for e in rk.evaluators], axis=-1))
         keys = np.maximum(keys, segment_turns(played, starts))
-    seg = np.minimum(np.searchsorted(rk.frames, grid, side="right") - 1, rk.frames.size - 2)
-    stray = np.maximum.reduceat(angle_between(quats, rk.quats[seg]), starts)  # (m,) from each segment's first key
     hold = keys < HOLD
     over = np.where(hold, stray > OVERSHOOT_EXCESS,
                     (turn > OVERSHOOT_RATIO * keys) & (turn - keys > OVERSHOOT_EXCESS))
@@ -607,15 +619,17 @@ def _compute_stack(opts, targets: list) -> list:
     times, _, _, _, note = _dense_keys(opts, rk0, None)
     # as ``_channel_values``: the curve on the key times, dense samples per segment for continuity
     grid = np.unique(np.concatenate([[f0], times, _segment_samples(rk0.frames, 16).ravel()]))
-    quats = rotation_values_stack("catmull_rom", rk0.frames, np.stack([rk.quats for _ob, _o, rk, _f in targets]), grid)
+    keyed = np.stack([rk.quats for _ob, _o, rk, _f in targets])
+    quats = rotation_values_stack("catmull_rom", rk0.frames, keyed, grid)
     reference = np.stack([_first_key_value(ob, f0, owner, fc) for ob, owner, _rk, fc in targets])
     values = make_continuous(quats, reference=reference, axis=1)[:, np.searchsorted(grid, times)]
     # the turns are measured on the samples just evaluated (every key frame, 16 per segment, the key times)
-    measure, starts, played = grid, np.searchsorted(grid, rk0.frames[:-1]), quats
+    starts = np.searchsorted(grid, rk0.frames[:-1])
+    turns, strays = swing_figures(quats, keyed, rk0.frames, grid, starts)
     out = []
-    for (_ob, owner, rk, _fc), vals, bone_quats in zip(targets, values, played):
+    for (_ob, owner, rk, _fc), vals, turn, stray in zip(targets, values, turns, strays):
         keys, written = _channel_keys(owner, rk, times, vals, None, None)
-        warned = overshoot_warning(opts, owner, rk, bone_quats, measure, starts)
+        warned = overshoot_warning(opts, owner, rk, None, grid, starts, figures=(turn, stray))
         out.append((keys, rk.span, "; ".join([note + written, *warned])))
     return out
 
