@@ -486,8 +486,14 @@ def run_bake(context, scene, objects, path_ob, opts, report_progress=None, warn=
     if per_frame is not None:
         cruise = " cruise" if opts.ease_in > 0 or opts.ease_out > 0 else ""
         text += f",{cruise} speed {per_frame * scene_fps(scene):.6g} per second"
+    overrides = [label(ob) for ob in plan.keys if not is_bone(ob) and not recipes.recordable(ob)]
+    why = None
     if any(is_bone(ob) for ob in plan.keys):
         why = "pose-bone bakes are not stored for Update Bakes: bake again after changing the path"
+    elif overrides:
+        why = (f"the bake of {', '.join(overrides)} (a library override) is not stored for Update Bakes: "
+               "bake again after changing the path")
+    if why is not None:
         settings = getattr(scene, "spline_motion", None)
         if settings is not None and settings.auto_update:  # the user expects them to follow: say so loudly
             plan.warnings.append(f"{why} (Auto Update does not follow them)")

@@ -142,11 +142,24 @@ def check_hierarchy(objects: list, path_ob=None) -> None:
 
 
 def check_editable(ob, new_action: bool = False) -> None:
-    """Refuse objects we cannot key without side effects: linked from a library, or
-    sharing their action (and slot) with other objects, unless baking into a new action."""
-    if ob.library is not None or (ob.animation_data and ob.animation_data.action
-                                  and ob.animation_data.action.library is not None):
-        raise SplineMotionError(f"{ob.name} is linked from another file and cannot be keyed; make it local first")
+    """Refuse objects we cannot key without side effects: linked from a library (a
+    library override is keyable once editable), playing an action linked from a library
+    (keyable only into a local copy: New Action), or sharing their action (and slot) with
+    other objects, unless baking into a new action."""
+    if ob.library is not None:
+        raise SplineMotionError(f"{ob.name} is linked from another file and cannot be keyed; make it local, "
+                                "or make a library override of it (Object > Library Override > Make)")
+    override = getattr(ob, "override_library", None)
+    if override is not None and override.is_system_override:
+        raise SplineMotionError(f"{ob.name} is a library override that is not editable; make it editable "
+                                "first (Object > Library Override > Make Editable)")
+    action = ob.animation_data.action if ob.animation_data else None
+    if action is not None and action.library is not None and not new_action:
+        raise SplineMotionError(
+            f"{ob.name} plays the action '{action.name}' linked from {action.library.filepath}, which cannot be "
+            "keyed: turn on New Action (a local copy is keyed, the linked action stays as it is), or make the "
+            "action local first"
+        )
     others = [] if new_action else anim.sharing_users(ob)
     if others:
         action = ob.animation_data.action.name

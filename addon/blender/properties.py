@@ -77,7 +77,7 @@ def key_props() -> dict:
         "new_action": BoolProperty(
             name="New Action",
             description="Bake into a copy of the object's action and leave the original action untouched "
-            "(kept with a fake user)",
+            "(kept with a fake user); needed for an action shared with other objects or linked from a library",
             default=False,
         ),
     }

@@ -407,9 +407,17 @@ def rebaking(bake_id: str, order: dict):
         _REBAKE.clear()
 
 
+def recordable(ob) -> bool:
+    """True when a bake of ``ob`` can be stored for Update Bakes: an object, not a pose
+    bone, and not a library override (Blender cannot add items to an add-on's collection
+    property on an override)."""
+    return isinstance(ob, bpy.types.Object) and getattr(ob, "override_library", None) is None
+
+
 def record(scene, plan, path_ob, opts) -> None:
-    """Store the recipe of a finished bake on each baked object (the hook of ``run_bake``).
-    A recipe whose frame range overlaps the new one is replaced (its keys were)."""
+    """Store the recipe of a finished bake on each baked object (the hook of ``run_bake``)
+    that is ``recordable``. A recipe whose frame range overlaps the new one is replaced
+    (its keys were)."""
     f0, f1 = plan.motion.f0, plan.motion.f1
     bake_id = _REBAKE.get("bake_id") or uuid.uuid4().hex
     order = _REBAKE.get("order", {})
@@ -417,7 +425,7 @@ def record(scene, plan, path_ob, opts) -> None:
     spacing = float(getattr(opts, "spacing", 0.0))
     lags = getattr(plan, "lags", {})
     for i, (ob, keys) in enumerate(plan.keys.items()):
-        if not isinstance(ob, bpy.types.Object):  # bones: not recorded yet
+        if not recordable(ob):  # bones, library overrides: not recorded
             continue
         coll = ob.spline_motion_bakes
         for j in reversed(range(len(coll))):

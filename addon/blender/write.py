@@ -320,8 +320,9 @@ def copy_action(id_data, name: str | None = None):
     """Give ``id_data`` a copy of its action (or a new one) and return its Channels.
 
     The original action is left as it was (a fake user is set so that saving the file
-    keeps it); the copy keeps every other channel, so only the baked ones differ. When
-    the current action is one a New Action bake made (and only this ID uses it), it is
+    keeps it; an action linked from a library stays there and the copy is local); the
+    copy keeps every other channel, so only the baked ones differ. When the current
+    action is one a New Action bake made (and only this ID uses it), it is
     reused: three bakes in a row leave one new action, not a chain of copies.
     """
     ad = id_data.animation_data
@@ -334,7 +335,8 @@ def copy_action(id_data, name: str | None = None):
     if reuses_action(old):  # the action the last New Action bake made: bake into it again
         return anim.channels(id_data, create=True)
     ident = ad.action_slot.identifier if anim.LAYERED and ad.action_slot is not None else None
-    old.use_fake_user = True
+    if old.library is None:  # a linked action is kept by its library file
+        old.use_fake_user = True
     new = old.copy()
     new.name = name
     new[MADE_BY] = True
