@@ -208,14 +208,15 @@ def check_bake_bones(bones: list, path_ob, new_action: bool, orientation: bool) 
             raise SplineMotionError(f"{arm.name} shows its Rest Position, where poses do not play: set Pose "
                                     "Position to Pose Position (Armature properties, Skeleton), then bake")
         q = arm
-        while q is not None:  # a live bake moving the armature: bone bakes are not stored to follow it
-            if len(getattr(q, "spline_motion_bakes", ())):
-                along = q.spline_motion_bakes[0].path
+        while q is not None:  # a live bake moving the armature: not with live bakes of its bones
+            own = [r for r in getattr(q, "spline_motion_bakes", ()) if not r.bone]
+            if own:
+                along = own[0].path
                 raise SplineMotionError(
                     f"{q.name} moves by a live bake{f' along {along.name}' if along else ''}, which Update Bakes "
-                    f"re-bakes, and bone bakes are not stored yet: after such an update these bones would play off "
-                    f"the path. Forget {q.name}'s live bake first (Spline Motion panel, Live Bakes: Forget), then bake "
-                    "the bones")
+                    f"re-bakes, and a live bake of bones under a live-baked object is not supported (each would "
+                    f"have to follow the other). Forget {q.name}'s live bake first (Spline Motion panel, Live Bakes: "
+                    "Forget), then bake the bones")
             q = q.parent
     baked = {(pb.id_data.name, pb.name) for pb in bones}
     for pb in bones:

@@ -4,7 +4,8 @@ objects that follow it, from a ``depsgraph_update_post`` handler.
 The handler does nothing while it runs (re-entry), while paused (``paused()``: the
 CLI), during playback or rendering, or when no ID a recipe depends on (the path object
 and its data, the target, its parents and its constraints' targets (recursively), their
-data and actions, the scene) was moved, reshaped or re-keyed
+data and actions, the scene; for a bone's bake, its armature object, data and action,
+and the objects its bone chain's constraints read) was moved, reshaped or re-keyed
 (selection and display updates do not count). Otherwise it compares fingerprints and
 re-bakes only recipes whose inputs changed: the update that follows its own write finds
 the fresh fingerprints equal and stops there. Keys edited by hand are left alone (the
@@ -44,10 +45,27 @@ def _playing_or_rendering() -> bool:
     return False
 
 
+def _bone_dependencies(ob) -> list:
+    """For the bone recipes of ``ob`` (an armature object): the armature itself (its
+    action holds the parent bones' keys, its data the rest pose) and the objects the
+    constraints of each baked bone's chain read, with what moves them."""
+    bakes = recipes.bone_recipes(ob)
+    out = [ob] if bakes else []
+    for r in bakes:
+        pb = recipes.target_of(ob, r)
+        if pb is None:
+            continue
+        for b in recipes.bone_chain(pb):
+            for q, _sub in (pair for c in b.constraints for pair in recipes.constraint_subtargets(c)):
+                if q != ob:
+                    out += [q, *recipes.dependencies(q)]
+    return out
+
+
 def _depends_on(scene, ob) -> set[int]:
     """Pointers of every ID the recipes of ``ob`` read."""
     ids = {ob.as_pointer(), scene.as_pointer()}
-    for p in recipes.dependencies(ob):  # parents and constraint targets, recursively
+    for p in [*recipes.dependencies(ob), *_bone_dependencies(ob)]:  # parents and constraint targets, recursively
         for idb in (p, getattr(p, "data", None)):
             if idb is None:
                 continue

@@ -277,6 +277,7 @@ def plan_bake(context, scene, objects, path_ob, opts, report_progress=None) -> P
         check_hierarchy(objects, path_ob)
         for ob in objects:
             _check_deltas(ob)
+            _check_bone_bakes_below(ob)
     motion, path = plan_motion(context, scene, path_ob, opts)
     notes, warnings = list(motion.notes), _path_warnings(path_ob)
     sparse = opts.key_mode == "SPARSE"
@@ -324,6 +325,21 @@ def plan_bake(context, scene, objects, path_ob, opts, report_progress=None) -> P
 _DELTAS = ("delta_location", "delta_rotation_euler", "delta_rotation_quaternion", "delta_scale")
 
 
+def _check_bone_bakes_below(ob) -> None:
+    """Refuse baking an object that is, or carries, an armature whose bones have live
+    bakes: a live bake of both the armature object and its bones is not supported (the
+    bones' re-bakes would depend on the object's, and the other way round)."""
+    for q in [ob, *ob.children_recursive]:
+        bones = [r.bone for r in recipes.bone_recipes(q)]
+        if bones:
+            names = ", ".join(sorted(set(bones)))
+            raise SplineMotionError(
+                f"the bones {names} of {q.name} move by live bakes, and a live bake of "
+                f"{'the armature object' if q == ob else f'{ob.name}, which carries {q.name},'} as well is not "
+                f"supported: bake {ob.name} without them (Spline Motion panel, Live Bakes: Forget on {q.name}'s bone "
+                "bakes), or parent the armature to an object that is not baked along a path")
+
+
 def _check_deltas(ob) -> None:
     """Refuse an object whose delta transforms are keyed or driven: the keys are
     computed around their value at one frame."""
@@ -350,14 +366,14 @@ def _followers(motion: PathMotion, objects: list, spacing: float, notes: list) -
         return {ob: motion for ob in objects}
     from ..core.projection import nearest_parameters
 
-    slots = recipes.rebake_slots()  # an update: every object keeps its slot of the original bake
-    if slots is None or any(ob.name not in slots for ob in objects):
+    slots = recipes.rebake_slots()  # an update: every object (bone) keeps its slot of the original bake
+    if slots is None or any(label(ob) not in slots for ob in objects):
         now = np.array([world_matrix(ob)[:3, 3] for ob in objects])  # an object's origin, a bone's head
         along = motion.along(motion.table.s(nearest_parameters(motion.curve, now)))
         order = sorted(range(len(objects)), key=lambda k: (-along[k], label(objects[k])))
         slots = {label(objects[k]): rank for rank, k in enumerate(order)}
     else:
-        order = sorted(range(len(objects)), key=lambda k: (slots[objects[k].name], objects[k].name))
+        order = sorted(range(len(objects)), key=lambda k: (slots[label(objects[k])], label(objects[k])))
     if max(slots[label(ob)] for ob in objects) * spacing >= motion.length and motion.wrap:
         raise SplineMotionError(f"{len(objects)} objects {spacing:g} apart need more than the whole loop "
                                 f"({motion.length:.6g}); use a smaller spacing")
@@ -486,11 +502,9 @@ def run_bake(context, scene, objects, path_ob, opts, report_progress=None, warn=
     if per_frame is not None:
         cruise = " cruise" if opts.ease_in > 0 or opts.ease_out > 0 else ""
         text += f",{cruise} speed {per_frame * scene_fps(scene):.6g} per second"
-    overrides = [label(ob) for ob in plan.keys if not is_bone(ob) and not recipes.recordable(ob)]
+    overrides = [label(ob) for ob in plan.keys if not recipes.recordable(ob)]
     why = None
-    if any(is_bone(ob) for ob in plan.keys):
-        why = "pose-bone bakes are not stored for Update Bakes: bake again after changing the path"
-    elif overrides:
+    if overrides:
         why = (f"the bake of {', '.join(overrides)} (a library override) is not stored for Update Bakes: "
                "bake again after changing the path")
     if why is not None:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import bpy
 import numpy as np
-from bpy.props import BoolProperty, EnumProperty, IntProperty
+from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
 
 from . import recipes
 from .ops_common import USER_ERRORS, SplineMotionOperator
@@ -33,9 +33,10 @@ class Outcome:
         return f"{self.name}: {self.status}" + (f" ({self.detail})" if self.detail else "")
 
 
-def _recipe(ob, bake_id: str):
-    """The recipe of ``ob`` from the bake ``bake_id`` (looked up afresh: re-baking replaces recipes)."""
-    return next((r for r in ob.spline_motion_bakes if r.bake_id == bake_id), None)
+def _recipe(ob, bake_id: str, bone: str = ""):
+    """The recipe of ``ob`` (of its bone ``bone``) from the bake ``bake_id`` (looked up
+    afresh: re-baking replaces recipes)."""
+    return next((r for r in ob.spline_motion_bakes if r.bake_id == bake_id and r.bone == bone), None)
 
 
 SHARED_ADVICE = "turn on New Action, or make the action single-user first"  # check_editable's, for a bake
@@ -92,79 +93,124 @@ def _detach_copies(members: list) -> list:
     return stay
 
 
+def _members(scene, ids) -> dict:
+    """{bake id: [(object, recipe index)]} of the bakes ``ids`` in ``scene`` (indices as
+    they are now: re-baking replaces a recipe at the end of its object's list, so they are
+    looked up afresh before each group is updated)."""
+    groups = {}
+    for ob in sorted(recipes.baked_objects(scene), key=lambda o: o.name):
+        for i, r in enumerate(ob.spline_motion_bakes):
+            if r.bake_id in ids:
+                groups.setdefault(r.bake_id, []).append((ob, i))
+    return groups
+
+
 def _groups(scene, obs) -> dict:
     """{bake id: [(object, recipe index)]}: every bake of ``obs``, each with all its members
     in ``scene`` (a bake group is updated as a whole: the scope expands to it)."""
-    def collect(ids):
-        groups = {}
-        for ob in sorted(recipes.baked_objects(scene), key=lambda o: o.name):
-            for i, r in enumerate(ob.spline_motion_bakes):
-                if r.bake_id in ids:
-                    groups.setdefault(r.bake_id, []).append((ob, i))
-        return groups
-
-    for members in collect({r.bake_id for ob in obs for r in ob.spline_motion_bakes}).values():
+    for members in _members(scene, {r.bake_id for ob in obs for r in ob.spline_motion_bakes}).values():
         _detach_copies(members)
-    return collect({r.bake_id for ob in obs for r in ob.spline_motion_bakes})
+    return _members(scene, {r.bake_id for ob in obs for r in ob.spline_motion_bakes})
 
 
-def update_bakes(context, scene, objects=None, force: bool = False, known: dict | None = None) -> list[Outcome]:
-    """Re-run the stale bakes of ``objects`` (default: every baked object of ``scene``).
-
-    A bake group (the objects baked together) is updated as a whole or not at all: the
-    members outside ``objects`` come with it, an up-to-date member is re-baked with its
-    group, and when any member's keys were edited by hand a plain update skips the whole
-    group (``force`` re-bakes every member, in the original order and train slots).
-    force : also re-bake groups that are up to date or whose keys were edited by hand.
-    known : {(object pointer, recipe index): state} already measured (the handler's).
-    Returns one ``Outcome`` per recipe, in object-name order. A bake that fails leaves
-    its objects as they were (the pipeline plans before it writes)."""
+def _rebake_group(context, scene, bake_id: str, members: list, states: list, force: bool,
+                  scoped: set) -> list[Outcome]:
+    """Update one bake group (``members``: [(object, recipe index)], ``states`` theirs);
+    see ``update_bakes``."""
     from .ops_bake import run_bake
 
+    labels = [recipes.target_label(ob, ob.spline_motion_bakes[i]) for ob, i in members]
+    edited = [name for name, st in zip(labels, states) if st == recipes.EDITED]
+    if recipes.NO_BONE in states:
+        return [Outcome(name, "skipped", "its bone is no longer in the armature (deleted or renamed): bake it again")
+                for name in labels]
+    if recipes.NO_PATH in states:
+        return [Outcome(name, "skipped", "its path is no longer in the scene") for name in labels]
+    if edited and not force:
+        names = ", ".join(edited)
+        return [Outcome(name, "skipped", "edited by hand; force re-bakes it" if name in edited else
+                        f"baked together with {names}, edited by hand: the group is updated as a whole "
+                        "or not at all; force re-bakes it") for name in labels]
+    if all(st == recipes.UP_TO_DATE for st in states) and not force:
+        return [Outcome(name, "up to date") for name in labels]
+    rows = []
+    for (ob, i), name in zip(members, labels):
+        r = ob.spline_motion_bakes[i]
+        rows.append((r.order, name, ob, r.bone, recipes.target_of(ob, r)))
+    rows.sort(key=lambda m: m[:2])
+    first = _recipe(rows[0][2], bake_id, rows[0][3])
+    path_ob, opts = first.path, recipes.options_of(first)
+    opts.new_action = False  # the keys are already in the action the bake made
+    order = {name: o for o, name, *_rest in rows}
+    targets = [target for *_rest, target in rows]
+    old = {name: ((r.frame_start, r.frame_end), recipes.channels_of(r))
+           for _o, name, ob, bone, _t in rows for r in [_recipe(ob, bake_id, bone)]}
+    try:
+        with recipes.rebaking(bake_id, order):
+            run_bake(context, scene, targets, path_ob, opts)
+    except USER_ERRORS as err:
+        return [Outcome(name, "failed", _for_update(str(err))) for _o, name, *_rest in rows]
+    for _o, name, ob, bone, _t in rows:  # a shorter range: the old bake's keys outside the new one go
+        r = _recipe(ob, bake_id, bone)
+        span, chans = old[name]
+        if r is not None and span != (r.frame_start, r.frame_end):
+            _drop_outside(ob, chans, span, (r.frame_start, r.frame_end))
+            r.keys = recipes.recipe_keys(ob, r)
+    lead = ", ".join(sorted(name for _o, name, ob, *_rest in rows if ob.name in scoped))
+    return [Outcome(name, "updated", f"along {path_ob.name}" +
+                    ("" if ob.name in scoped else f", baked together with {lead}")) for _o, name, ob, *_rest in rows]
+
+
+def update_bakes(context, scene, objects=None, force: bool = False, known: dict | None = None,
+                 bake: str = "") -> list[Outcome]:
+    """Re-run the stale bakes of ``objects`` (default: every baked object of ``scene``;
+    an armature object stands for the bakes of its bones too).
+
+    A bake group (the objects or bones baked together) is updated as a whole or not at
+    all: the members outside ``objects`` come with it, an up-to-date member is re-baked
+    with its group, and when any member's keys were edited by hand a plain update skips
+    the whole group (``force`` re-bakes every member, in the original order and train
+    slots). A re-bake can make another bake of the scope stale (a parent bone's or a
+    parent object's keys are its inputs): the update then runs again over the stale
+    bakes, until none is (at most one pass per group), so one update leaves every bake
+    of the scope that it may re-bake up to date.
+    force : also re-bake groups that are up to date or whose keys were edited by hand.
+    known : {(object pointer, recipe index): state} already measured (the handler's).
+    bake : only the bake group with this bake id (the panel's Update of one bake), or "" for all.
+    Returns one ``Outcome`` per recipe, in name order ("Car", "Rig: Tip"). A bake that
+    fails leaves its objects as they were (the pipeline plans before it writes)."""
     obs = recipes.baked_objects(scene) if objects is None else [ob for ob in objects if len(ob.spline_motion_bakes)]
     scoped = {ob.name for ob in obs}
-    outcomes = []
-    for bake_id, members in _groups(scene, obs).items():
-        states = [(known or {}).get((ob.as_pointer(), i)) or recipes.state(scene, ob, ob.spline_motion_bakes[i])
-                  for ob, i in members]
-        edited = [ob.name for (ob, _i), st in zip(members, states) if st == recipes.EDITED]
-        if recipes.NO_PATH in states:
-            outcomes += [Outcome(ob.name, "skipped", "its path is no longer in the scene") for ob, _i in members]
-            continue
-        if edited and not force:
-            names = ", ".join(edited)
-            outcomes += [Outcome(ob.name, "skipped", "edited by hand; force re-bakes it" if ob.name in edited else
-                                 f"baked together with {names}, edited by hand: the group is updated as a whole "
-                                 "or not at all; force re-bakes it") for ob, _i in members]
-            continue
-        if all(st == recipes.UP_TO_DATE for st in states) and not force:
-            outcomes += [Outcome(ob.name, "up to date") for ob, _i in members]
-            continue
-        rows = sorted(((ob.spline_motion_bakes[i].order, ob.name, ob) for ob, i in members), key=lambda m: m[:2])
-        first = _recipe(rows[0][2], bake_id)
-        path_ob, opts = first.path, recipes.options_of(first)
-        opts.new_action = False  # the keys are already in the action the bake made
-        order = {name: o for o, name, _ob in rows}
-        targets = [ob for _o, _name, ob in rows]
-        old = {ob.name: ((r.frame_start, r.frame_end), recipes.channels_of(r))
-               for ob in targets for r in [_recipe(ob, bake_id)]}
-        try:
-            with recipes.rebaking(bake_id, order):
-                run_bake(context, scene, targets, path_ob, opts)
-        except USER_ERRORS as err:
-            outcomes += [Outcome(ob.name, "failed", _for_update(str(err))) for ob in targets]
-            continue
-        for ob in targets:  # a shorter range: the old bake's keys outside the new one go
-            r = _recipe(ob, bake_id)
-            span, chans = old[ob.name]
-            if r is not None and span != (r.frame_start, r.frame_end):
-                _drop_outside(ob, chans, span, (r.frame_start, r.frame_end))
-                r.keys = recipes.recipe_keys(ob, r)
-        lead = ", ".join(sorted(scoped & set(order)))
-        outcomes += [Outcome(ob.name, "updated", f"along {path_ob.name}" +
-                             ("" if ob.name in scoped else f", baked together with {lead}")) for ob in targets]
-    outcomes.sort(key=lambda o: o.name)
-    return outcomes
+    results: dict[str, Outcome] = {}
+
+    known = {(ob.as_pointer(), r.bake_id, r.bone): st for ob in obs for i, r in enumerate(ob.spline_motion_bakes)
+             for st in [(known or {}).get((ob.as_pointer(), i))] if st is not None}
+    ids = [i for i in _groups(scene, obs) if not bake or i == bake]
+
+    def state_of(ob, i, first: bool) -> str:
+        r = ob.spline_motion_bakes[i]
+        return (first and known.get((ob.as_pointer(), r.bake_id, r.bone))) or recipes.state(scene, ob, r)
+
+    for bake_id in ids:
+        members = _members(scene, {bake_id}).get(bake_id, [])
+        states = [state_of(ob, i, True) for ob, i in members]
+        for o in _rebake_group(context, scene, bake_id, members, states, force, scoped):
+            results[o.name] = o
+    for _pass in range(len(ids)):  # bakes an earlier re-bake made stale (children of what moved)
+        again = False
+        for bake_id in ids:
+            members = _members(scene, {bake_id}).get(bake_id, [])
+            states = [state_of(ob, i, False) for ob, i in members]
+            if recipes.CHANGED not in states:
+                continue
+            outcomes = _rebake_group(context, scene, bake_id, members, states, False, scoped)
+            again = again or any(o.status == "updated" for o in outcomes)
+            for o in outcomes:
+                if results.get(o.name) is None or o.status != "up to date":
+                    results[o.name] = o
+        if not again:
+            break
+    return sorted(results.values(), key=lambda o: o.name)
 
 
 def summary(outcomes: list[Outcome]) -> str:
@@ -188,10 +234,14 @@ class SPLINE_MOTION_OT_update_bakes(SplineMotionOperator, bpy.types.Operator):
     force: BoolProperty(name="Force", default=False,
                         description="Also re-bake bakes that are up to date, and bakes whose keys were edited by "
                         "hand (the hand edits are lost)")
-    scope: EnumProperty(name="Scope", default="SCENE", description="Which objects' bakes to update",
+    scope: EnumProperty(name="Scope", default="SCENE", description="Which objects' bakes to update (an armature "
+                        "object's include the bakes of its bones)",
                         items=[("SCENE", "Scene", "Every baked object in the scene"),
                                ("SELECTED", "Selected", "The selected objects only"),
                                ("ACTIVE", "Active", "The active object only")])
+    bake: StringProperty(name="Bake", default="", options={"HIDDEN", "SKIP_SAVE"},
+                         description="Only the bake with this id (and the objects or bones baked with it) within "
+                         "the scope; empty: every bake in the scope")
 
     @classmethod
     def poll(cls, context):
@@ -210,7 +260,7 @@ class SPLINE_MOTION_OT_update_bakes(SplineMotionOperator, bpy.types.Operator):
             objects = list(context.selected_objects)
         else:
             objects = [context.active_object] if context.active_object else []
-        outcomes = update_bakes(context, scene, objects, self.force)
+        outcomes = update_bakes(context, scene, objects, self.force, bake=self.bake)
         for o in outcomes:
             if o.status in {"skipped", "failed"}:
                 self.warn(o.line())
@@ -220,7 +270,8 @@ class SPLINE_MOTION_OT_update_bakes(SplineMotionOperator, bpy.types.Operator):
 
 class _RecipeOperator(SplineMotionOperator):
     modes = None
-    index: IntProperty(name="Bake", description="Which of the active object's bakes (0 is the first)", default=0,
+    index: IntProperty(name="Bake", description="Which of the active object's bakes (0 is the first; an armature's "
+                       "list holds its bones' bakes too)", default=0,
                        min=0)
 
     @classmethod
@@ -241,7 +292,7 @@ class _RecipeOperator(SplineMotionOperator):
 
 
 class SPLINE_MOTION_OT_select_bake_path(_RecipeOperator, bpy.types.Operator):
-    """Select the path of the active object's bake and make it the active object"""
+    """Select the path of a bake of the active object (or of one of its bones) and make it the active object"""
 
     bl_idname = "spline_motion.select_bake_path"
     bl_label = "Select Path"
@@ -251,25 +302,26 @@ class SPLINE_MOTION_OT_select_bake_path(_RecipeOperator, bpy.types.Operator):
 
         ob, r = self.recipe(context)
         if not recipes.path_present(r, context.scene):
-            raise SplineMotionError(f"the path of {ob.name}'s bake is no longer in the scene")
+            raise SplineMotionError(f"the path of {recipes.target_label(ob, r)}'s bake is no longer in the scene")
         for o in context.selected_objects:
             o.select_set(False)
         r.path.select_set(True)
         context.view_layer.objects.active = r.path
-        return f"Selected {r.path.name}, the path of {ob.name}"
+        return f"Selected {r.path.name}, the path of {recipes.target_label(ob, r)}"
 
 
 class SPLINE_MOTION_OT_forget_bake(_RecipeOperator, bpy.types.Operator):
-    """Drop the stored bake of the active object (its keys stay; it no longer follows its path)"""
+    """Drop a stored bake of the active object (or, on an armature, of one of its bones): its keys stay; it no longer
+    follows its path"""
 
     bl_idname = "spline_motion.forget_bake"
     bl_label = "Forget Bake"
 
     def run(self, context) -> str:
         ob, r = self.recipe(context)
-        path = r.path.name if r.path else "its path"
+        path, name = (r.path.name if r.path else "its path"), recipes.target_label(ob, r)
         ob.spline_motion_bakes.remove(self.index)
-        return f"{ob.name} no longer follows {path} (its keys are kept)"
+        return f"{name} no longer follows {path} (its keys are kept)"
 
 
 CLASSES = (SPLINE_MOTION_OT_update_bakes, SPLINE_MOTION_OT_select_bake_path, SPLINE_MOTION_OT_forget_bake)

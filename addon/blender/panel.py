@@ -201,6 +201,8 @@ class SPLINE_MOTION_PT_live(_Base, bpy.types.Panel):
             opts = recipes.options_of(r)
             state = recipes.state(context.scene, ob, r)
             box = layout.box()
+            if r.bone:  # a bone's bake, carried by its armature object
+                box.label(text=f"Bone: {r.bone}", icon="BONE_DATA")
             box.label(text=f"Path: {r.path.name if r.path else '(missing)'}", icon="CURVE_PATH")
             box.label(text=f"Frames {r.frame_start}..{r.frame_end}, timing {opts.timing.lower()}, "
                       f"keys {opts.key_mode.lower()}")
@@ -208,7 +210,7 @@ class SPLINE_MOTION_PT_live(_Base, bpy.types.Panel):
                       icon="CHECKMARK" if state == recipes.UP_TO_DATE else "ERROR")
             row = box.row(align=True)
             op = row.operator("spline_motion.update_bakes", text="Update", icon="FILE_REFRESH")
-            op.scope, op.force = "ACTIVE", state == recipes.EDITED
+            op.scope, op.force, op.bake = "ACTIVE", state == recipes.EDITED, r.bake_id  # this bake (group) only
             if state == recipes.EDITED:  # the button discards the hand edits: say so
                 box.label(text="Update discards the hand edits", icon="INFO")
             row.operator("spline_motion.select_bake_path", text="Select Path", icon="RESTRICT_SELECT_OFF").index = i

@@ -43,7 +43,9 @@ from .frame_ranges import frame_range, scene_fps
 from .targets import is_animated, is_static, nla_time, static_map
 
 UP_TO_DATE, CHANGED, EDITED, NO_PATH = "UP_TO_DATE", "CHANGED", "EDITED", "NO_PATH"
-STATE_TEXT = {UP_TO_DATE: "up to date", CHANGED: "path changed", EDITED: "edited by hand", NO_PATH: "path missing"}
+NO_BONE = "NO_BONE"  # a bone recipe whose bone is no longer in its armature (deleted or renamed)
+STATE_TEXT = {UP_TO_DATE: "up to date", CHANGED: "path changed", EDITED: "edited by hand", NO_PATH: "path missing",
+              NO_BONE: "bone missing"}
 KEY_EPS = 1e-3  # frames: keys this close to the baked range belong to it
 
 
@@ -62,6 +64,8 @@ class SplineMotionBake(bpy.types.PropertyGroup):
     channels: StringProperty(name="Channels", description="The keyed channels (JSON list of [data_path, index])")
     inputs: StringProperty(name="Inputs Fingerprint", description="Fingerprint of what the keys were computed from")
     keys: StringProperty(name="Keys Fingerprint", description="Fingerprint of the keys the bake wrote")
+    bone: StringProperty(name="Bone", description="The pose bone this bake moved, by name, in the armature object "
+                         "that carries the recipe; empty when the bake moved the object itself")
 
 
 # ------------------------------------------------------------------ options
@@ -169,13 +173,18 @@ def _path_parts(path_ob) -> list:
     return parts
 
 
-def _fcurves_parts(ob) -> list:
+def _fcurve_part(fc) -> tuple:
+    """An F-curve's path, mute, modifier count and every key's co and handles, as bytes."""
+    return (fc.data_path, fc.array_index, fc.mute, len(fc.modifiers), _floats(fc.keyframe_points, "co", 2),
+            _floats(fc.keyframe_points, "handle_left", 2), _floats(fc.keyframe_points, "handle_right", 2))
+
+
+def _fcurves_parts(ob, keep=None) -> list:
+    """``_fcurve_part`` of every F-curve of ``ob``'s action (``keep(data_path)``: only those)."""
     chans = anim.channels(ob) if ob.animation_data else None
     if chans is None:
         return [b"no keys"]
-    return [(fc.data_path, fc.array_index, fc.mute, len(fc.modifiers), _floats(fc.keyframe_points, "co", 2),
-             _floats(fc.keyframe_points, "handle_left", 2), _floats(fc.keyframe_points, "handle_right", 2))
-            for fc in chans]
+    return [_fcurve_part(fc) for fc in chans if keep is None or keep(fc.data_path)]
 
 
 _SKIP_PROPS = {"rna_type", "name", "is_valid", "is_override_data_editable", "active", "show_expanded"}
@@ -235,7 +244,10 @@ def _moves(p, own: bool) -> list:
              np.array(p.matrix_parent_inverse, np.float64).tobytes()]
     parts += [(c.type, c.name, _settings(c), tuple(t.name for t in _constraint_targets(c))) for c in p.constraints]
     if not own:
-        parts += [np.array(p.matrix_basis, np.float64).tobytes(), tuple(p.delta_location),
+        animated = _animated_paths(p)
+        basis = (_channel_values(p, TRANSFORMS, "", animated) if any(path in TRANSFORMS for path, _i in animated)
+                 else np.array(p.matrix_basis, np.float64).tobytes())  # keyed: matrix_basis is the frame's
+        parts += [basis, tuple(p.delta_location),
                   tuple(p.delta_rotation_euler), tuple(p.delta_rotation_quaternion), tuple(p.delta_scale),
                   is_animated(p), *_fcurves_parts(p), *_curve_settings(p)]
         if p.type in {"CURVE", "CURVES"}:
@@ -256,14 +268,161 @@ def _target_parts(ob) -> list:
     return parts
 
 
+TRANSFORMS = ("location", "rotation_euler", "rotation_quaternion", "rotation_axis_angle", "scale")
+DELTAS = ("delta_location", "delta_rotation_euler", "delta_rotation_quaternion", "delta_scale")
+
+
+def _animated_paths(ob) -> set[tuple[str, int]]:
+    """(data path, index) of the channels of ``ob`` that an unmuted F-curve of its action
+    or a driver sets; with NLA strips playing, every transform channel of ``ob`` and of
+    its pose bones may be set by them: ("*", -1) is in the set."""
+    ad = ob.animation_data
+    if ad is None:
+        return set()
+    out = {(d.data_path, d.array_index) for d in ad.drivers}
+    chans = anim.channels(ob) if ad.action is not None else None
+    if chans is not None:
+        out |= {(fc.data_path, fc.array_index) for fc in chans if not fc.mute}
+    if any(len(t.strips) and not t.mute for t in ad.nla_tracks):
+        out |= {("*", -1)} | {(name, -1) for name in TRANSFORMS}
+    return out
+
+
+def _channel_values(struct, names, prefix: str, animated: set) -> list:
+    """The values of the channels ``names`` of ``struct`` (an object or a pose bone, its
+    data paths ``prefix + name``) that nothing animates; an animated one (``animated``,
+    see ``_animated_paths``) is None: its value is the current frame's, its F-curve or
+    driver is hashed instead."""
+    every = ("*", -1) in animated
+    out = []
+    for name in names:
+        vals = tuple(getattr(struct, name))
+        out.append((name, tuple(None if every or (prefix + name, i) in animated else float(v)
+                                for i, v in enumerate(vals))))
+    return out
+
+
+def constraint_subtargets(c) -> list[tuple]:
+    """(object, bone name) pairs a constraint reads: target / subtarget, pole, Armature's targets."""
+    pairs = [(getattr(c, "target", None), getattr(c, "subtarget", "")),
+             (getattr(c, "pole_target", None), getattr(c, "pole_subtarget", ""))]
+    pairs += [(t.target, t.subtarget) for t in getattr(c, "targets", ())]
+    return [(o, sub) for o, sub in pairs if isinstance(o, bpy.types.Object)]
+
+
+def bone_chain(pb) -> list:
+    """The pose bones that place ``pb``: itself, its parents, and the bones of its own
+    armature that their constraints read (each with its parents), each once, ``pb`` first."""
+    arm, seen, out, todo = pb.id_data, set(), [], [pb]
+    while todo:
+        b = todo.pop(0)
+        while b is not None and b.name not in seen:
+            seen.add(b.name)
+            out.append(b)
+            todo += [arm.pose.bones[sub] for c in b.constraints for o, sub in constraint_subtargets(c)
+                     if o == arm and sub in arm.pose.bones]
+            b = b.parent
+    return out
+
+
+def _rest_part(bone) -> tuple:
+    """A bone's rest data: parent, rest matrix (armature space), head and tail, and the
+    Relations flags that decide how its parent moves it."""
+    return (bone.name, getattr(bone.parent, "name", None), np.array(bone.matrix_local, np.float64).tobytes(),
+            tuple(bone.head_local), tuple(bone.tail_local), bone.use_connect, bone.use_inherit_rotation,
+            bone.inherit_scale, bone.use_local_location, getattr(bone, "use_relative_parent", None))
+
+
+def _constraints_part(struct) -> list:
+    return [(c.type, c.name, _settings(c), tuple(t.name for t in _constraint_targets(c))) for c in struct.constraints]
+
+
+def _driver_part(d) -> tuple:
+    """A driver: its channel, type, expression and variables' targets (the targets' values are not read)."""
+    drv = d.driver
+    variables = tuple((v.name, v.type, tuple((getattr(t.id, "name", None), t.data_path, t.bone_target,
+                                              t.transform_type, t.transform_space) for t in v.targets))
+                      for v in drv.variables)
+    return (d.data_path, d.array_index, d.mute, drv.type, drv.expression, drv.use_self, variables,
+            len(d.modifiers), _floats(d.keyframe_points, "co", 2))
+
+
+def _nla_part(ad) -> tuple:
+    """The NLA settings of an ID's animation: action blending, tweak mode, tracks and strips."""
+    if ad is None:
+        return ("no animation",)
+    strips = tuple((t.name, t.mute, t.is_solo, tuple(
+        (s.name, getattr(s.action, "name", None), s.frame_start, s.frame_end, s.action_frame_start,
+         s.action_frame_end, s.scale, s.repeat, s.blend_type, s.influence, s.mute, s.extrapolation, s.use_reverse)
+        for s in t.strips)) for t in ad.nla_tracks)
+    return (getattr(ad.action, "name", None), ad.action_blend_type, ad.action_influence, ad.use_tweak_mode, strips)
+
+
+def _bone_path_filter(pb, chain: list):
+    """``keep(data_path)`` for the armature's F-curves and drivers a bake of ``pb`` reads:
+    the armature object's own (not a bone's), every channel of the other bones of
+    ``chain``, and the bone's own other than its transform (its baked channels and what
+    does not move its head)."""
+    own = pb.path_from_id()
+    prefixes = tuple(b.path_from_id() for b in chain if b != pb)
+    skip = {f"{own}.{name}" for name in TRANSFORMS}
+
+    def of(path: str, prefix: str) -> bool:
+        return path.startswith(prefix) and path[len(prefix):len(prefix) + 1] in {".", "["}
+
+    def keep(path: str) -> bool:
+        if not path.startswith("pose.bones["):
+            return True
+        return any(of(path, p) for p in prefixes) or (of(path, own) and path not in skip)
+
+    return keep
+
+
+def _bone_parts(pb) -> list:
+    """What places the head of the pose bone ``pb`` besides its own channels, as bytes:
+    the armature object as an object's parent is hashed (parents, constraints, transform
+    and deltas, keys and drivers of the object, NLA, Pose Position) and what moves it
+    (``dependencies``); the rest data of the bone and of its ``bone_chain``; those bones'
+    channel values, keys, drivers and constraints (and the objects those constraints
+    read); the bone's own rotation mode and constraints; and every IK in the armature."""
+    arm = pb.id_data
+    chain = bone_chain(pb)
+    animated = _animated_paths(arm)
+    keep = _bone_path_filter(pb, chain)
+    ad = arm.animation_data
+    parts = ["bone", pb.name, arm.data.pose_position, tuple(np.sign(arm.scale)), *_moves(arm, own=True),
+             _channel_values(arm, TRANSFORMS + DELTAS, "", animated), *_fcurves_parts(arm, keep),
+             tuple(_driver_part(d) for d in (ad.drivers if ad is not None else ()) if keep(d.data_path)),
+             _nla_part(ad)]
+    if arm.data.animation_data is not None:
+        parts += _fcurves_parts(arm.data)
+    parts += [pb.rotation_mode, *_constraints_part(pb)]
+    for b in chain:
+        parts.append(_rest_part(b.bone))
+        if b != pb:
+            parts += [b.rotation_mode, _channel_values(b, TRANSFORMS, b.path_from_id() + ".", animated),
+                      *_constraints_part(b)]
+    parts += [(b.name, *_constraints_part(b)) for b in arm.pose.bones
+              if any(c.type in {"IK", "SPLINE_IK"} for c in b.constraints)]
+    seen = {arm.as_pointer()}
+    for o in [arm, *(o for b in chain for c in b.constraints for o, _sub in constraint_subtargets(c))]:
+        for q in ([o] if o != arm else []) + dependencies(o):
+            if q.as_pointer() not in seen:
+                seen.add(q.as_pointer())
+                parts += _moves(q, own=False)
+    return parts
+
+
 def inputs_fingerprint(scene, ob, path_ob, opts) -> str:
-    """Fingerprint of everything the keys of ``ob`` were computed from."""
+    """Fingerprint of everything the keys of ``ob`` (an object, or a pose bone:
+    ``_bone_parts``) were computed from."""
     try:
         span = frame_range(scene, opts)
     except SplineMotionError as err:
         span = str(err)
     uses_fps = opts.timing in {"DURATION", "SPEED"} or opts.orientation == "BANK"
-    return _digest([span, scene_fps(scene) if uses_fps else None, *_path_parts(path_ob), *_target_parts(ob)])
+    target = _bone_parts(ob) if isinstance(ob, bpy.types.PoseBone) else _target_parts(ob)
+    return _digest([span, scene_fps(scene) if uses_fps else None, *_path_parts(path_ob), *target])
 
 
 KEYS_V3 = "k3:"  # prefix of the current keys fingerprint
@@ -408,10 +567,41 @@ def rebaking(bake_id: str, order: dict):
 
 
 def recordable(ob) -> bool:
-    """True when a bake of ``ob`` can be stored for Update Bakes: an object, not a pose
-    bone, and not a library override (Blender cannot add items to an add-on's collection
-    property on an override)."""
-    return isinstance(ob, bpy.types.Object) and getattr(ob, "override_library", None) is None
+    """True when a bake of ``ob`` (an object, or a pose bone: its armature object carries
+    the recipe) can be stored for Update Bakes: not a library override (Blender cannot add
+    items to an add-on's collection property on an override)."""
+    owner = ob.id_data if isinstance(ob, bpy.types.PoseBone) else ob
+    return isinstance(owner, bpy.types.Object) and getattr(owner, "override_library", None) is None
+
+
+def bone_name(ob) -> str:
+    """The ``bone`` field of a recipe for a bake of ``ob``: the bone's name, "" for an object."""
+    return ob.name if isinstance(ob, bpy.types.PoseBone) else ""
+
+
+def target_of(ob, recipe):
+    """What ``recipe`` (carried by the object ``ob``) moves: ``ob`` itself, or its pose bone
+    ``recipe.bone`` (None when the armature no longer has it). Recipes stored before the
+    ``bone`` field read as the object's."""
+    if not recipe.bone:
+        return ob
+    pose = ob.pose if ob.type == "ARMATURE" else None
+    return pose.bones.get(recipe.bone) if pose is not None else None
+
+
+def target_label(ob, recipe) -> str:
+    """How reports name what ``recipe`` moves: "Car", or "Rig: Tip" for a bone."""
+    return f"{ob.name}: {recipe.bone}" if recipe.bone else ob.name
+
+
+def bone_recipes(ob) -> list:
+    """The recipes of bones that ``ob`` (an armature object) carries."""
+    return [r for r in getattr(ob, "spline_motion_bakes", ()) if r.bone]
+
+
+def object_recipes(ob) -> list:
+    """The recipes that move ``ob`` itself (not one of its bones)."""
+    return [r for r in getattr(ob, "spline_motion_bakes", ()) if not r.bone]
 
 
 def record(scene, plan, path_ob, opts) -> None:
@@ -425,22 +615,24 @@ def record(scene, plan, path_ob, opts) -> None:
     spacing = float(getattr(opts, "spacing", 0.0))
     lags = getattr(plan, "lags", {})
     for i, (ob, keys) in enumerate(plan.keys.items()):
-        if not recordable(ob):  # bones, library overrides: not recorded
+        if not recordable(ob):  # library overrides: not recorded
             continue
-        coll = ob.spline_motion_bakes
+        owner, bone = ob.id_data, bone_name(ob)  # a bone's recipe goes on its armature object
+        coll = owner.spline_motion_bakes
         for j in reversed(range(len(coll))):
             r = coll[j]
-            if r.bake_id == bake_id or (r.frame_start <= f1 and f0 <= r.frame_end):
+            if r.bone == bone and (r.bake_id == bake_id or (r.frame_start <= f1 and f0 <= r.frame_end)):
                 coll.remove(j)
         chans = [(k.data_path, int(k.index)) for k in keys]
         r = coll.add()
-        slot = order.get(ob.name, i)
+        name = f"{owner.name}: {bone}" if bone else owner.name
+        slot = order.get(name, i)
         if spacing > 0 and len(plan.keys) > 1 and ob in lags:
             slot = round(lags[ob] / spacing)  # its place in the train
-        r.path, r.bake_id, r.order, r.owner = path_ob, bake_id, slot, ob.name
+        r.path, r.bake_id, r.order, r.owner, r.bone = path_ob, bake_id, slot, owner.name, bone
         r.options, r.frame_start, r.frame_end, r.channels = stored, f0, f1, json.dumps(chans)
         r.inputs = inputs_fingerprint(scene, ob, path_ob, opts)
-        r.keys = recipe_keys(ob, r, written={(k.data_path, int(k.index)): k for k in keys})
+        r.keys = recipe_keys(owner, r, written={(k.data_path, int(k.index)): k for k in keys})
 
 
 def path_present(recipe, scene) -> bool:
@@ -477,11 +669,15 @@ def _keys_edited(ob, recipe) -> bool:
 
 
 def _inputs_changed(scene, ob, recipe) -> bool:
-    return inputs_fingerprint(scene, ob, recipe.path, options_of(recipe)) != recipe.inputs
+    return inputs_fingerprint(scene, target_of(ob, recipe), recipe.path, options_of(recipe)) != recipe.inputs
 
 
 def state(scene, ob, recipe) -> str:
-    """UP_TO_DATE, CHANGED (inputs changed), EDITED (keys edited by hand) or NO_PATH."""
+    """UP_TO_DATE, CHANGED (inputs changed), EDITED (keys edited by hand), NO_PATH, or
+    NO_BONE (a bone recipe whose bone is gone). ``ob`` is the object that carries the
+    recipe (for a bone: its armature object, whose action holds the keys)."""
+    if target_of(ob, recipe) is None:
+        return NO_BONE
     if _keys_edited(ob, recipe):
         return EDITED
     if not path_present(recipe, scene):
@@ -491,7 +687,8 @@ def state(scene, ob, recipe) -> str:
 
 def stale(scene, ob, recipe) -> bool:
     """``state(...) == CHANGED``, cheaply: the keys are read only when the inputs changed."""
-    return path_present(recipe, scene) and _inputs_changed(scene, ob, recipe) and not _keys_edited(ob, recipe)
+    return (target_of(ob, recipe) is not None and path_present(recipe, scene) and _inputs_changed(scene, ob, recipe)
+            and not _keys_edited(ob, recipe))
 
 
 def baked_objects(scene) -> list:

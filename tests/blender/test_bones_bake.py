@@ -419,32 +419,6 @@ def test_path_property_moves_every_selected_object(scene):
         bpy.ops.spline_motion.bake_along_curve(path="Road")
 
 
-def test_bone_bakes_are_not_stored_and_auto_update_says_so(scene):
-    """Live bakes do not follow bones yet: no recipe, the report says so (a WARNING with
-    Auto Update on), and an edit of the path leaves the bone's keys as baked."""
-    from addon.blender import properties
-    from addon.blender.cli import defaults
-    from addon.blender.ops_bake import run_bake
-
-    path = make_path()
-    arm = make_rig()
-    scene.spline_motion.auto_update = True
-    opts = defaults(properties.bake_props())
-    warnings = []
-    text = run_bake(bpy.context, scene, [arm.pose.bones["Tip"]], path, opts, warn=warnings.append)
-    assert "Baked Rig: Tip along" in text
-    assert len(warnings) == 1 and "not stored for Update Bakes" in warnings[0] and "Auto Update" in warnings[0]
-    assert len(arm.spline_motion_bakes) == 0 and len(path.spline_motion_bakes) == 0
-    baked = fcurves(arm)
-    path.data.splines[0].bezier_points[0].co.x += 0.5  # the path edited: nothing re-bakes the bone
-    bpy.context.view_layer.update()
-    assert fcurves(arm) == baked
-    scene.spline_motion.auto_update = False
-    warnings.clear()
-    text = run_bake(bpy.context, scene, [arm.pose.bones["Tip"]], path, opts, warn=warnings.append)
-    assert not warnings and "pose-bone bakes are not stored for Update Bakes" in text
-
-
 def test_panel_path_field_hands_the_curve_name_to_the_button(scene):
     """The panel's Path (an object picked in a search field) reaches the operator as the object's name."""
     from addon.blender.properties import copy_to_operator
