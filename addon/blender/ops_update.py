@@ -126,6 +126,10 @@ def _rebake_group(context, scene, bake_id: str, members: list, states: list, for
                 for name in labels]
     if recipes.NO_PATH in states:
         return [Outcome(name, "skipped", "its path is no longer in the scene") for name in labels]
+    editing = sorted({ob.name for ob, i in members if ob.spline_motion_bakes[i].bone and ob.mode == "EDIT"})
+    if editing:  # the rest pose being edited is not the one the bones play: wait for Pose or Object Mode
+        return [Outcome(name, "skipped", f"{', '.join(editing)} is in Edit Mode: leave it (Pose or Object Mode) "
+                        "and update") for name in labels]
     if edited and not force:
         names = ", ".join(edited)
         return [Outcome(name, "skipped", "edited by hand; force re-bakes it" if name in edited else

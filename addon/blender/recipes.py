@@ -359,10 +359,11 @@ def _nla_part(ad) -> tuple:
 
 
 def _bone_path_filter(pb, chain: list):
-    """``keep(data_path)`` for the armature's F-curves and drivers a bake of ``pb`` reads:
-    the armature object's own (not a bone's), every channel of the other bones of
-    ``chain``, and the bone's own other than its transform (its baked channels and what
-    does not move its head)."""
+    """``keep(data_path, driver=False)`` for the armature's F-curves and drivers a bake of
+    ``pb`` reads: the armature object's own (not a bone's), every channel of the other
+    bones of ``chain``, and the bone's own other than its transform (its baked channels
+    and what does not move its head); a driver on its transform too (it would override
+    the baked keys: the update then refuses, saying so)."""
     own = pb.path_from_id()
     prefixes = tuple(b.path_from_id() for b in chain if b != pb)
     skip = {f"{own}.{name}" for name in TRANSFORMS}
@@ -370,10 +371,10 @@ def _bone_path_filter(pb, chain: list):
     def of(path: str, prefix: str) -> bool:
         return path.startswith(prefix) and path[len(prefix):len(prefix) + 1] in {".", "["}
 
-    def keep(path: str) -> bool:
+    def keep(path: str, driver: bool = False) -> bool:
         if not path.startswith("pose.bones["):
             return True
-        return any(of(path, p) for p in prefixes) or (of(path, own) and path not in skip)
+        return any(of(path, p) for p in prefixes) or (of(path, own) and (driver or path not in skip))
 
     return keep
 
@@ -392,7 +393,7 @@ def _bone_parts(pb) -> list:
     ad = arm.animation_data
     parts = ["bone", pb.name, arm.data.pose_position, tuple(np.sign(arm.scale)), *_moves(arm, own=True),
              _channel_values(arm, TRANSFORMS + DELTAS, "", animated), *_fcurves_parts(arm, keep),
-             tuple(_driver_part(d) for d in (ad.drivers if ad is not None else ()) if keep(d.data_path)),
+             tuple(_driver_part(d) for d in (ad.drivers if ad is not None else ()) if keep(d.data_path, driver=True)),
              _nla_part(ad)]
     if arm.data.animation_data is not None:
         parts += _fcurves_parts(arm.data)

@@ -191,6 +191,53 @@ def test_edits_that_do_not_move_the_head_leave_it_up_to_date(scene):
     assert recipes.state(scene, arm, the_recipe(arm)) == recipes.UP_TO_DATE
 
 
+def test_a_parent_bone_constraint_target_moving_rebakes_under_auto_update(scene):
+    """Root copies the rotation of an Empty (Add > Empty); turning the Empty turns the
+    chain: the bake reads CHANGED, and under Auto Update follows."""
+    path = make_path()
+    arm = make_rig()
+    bpy.ops.object.mode_set(mode="OBJECT")
+    bpy.ops.object.empty_add(location=(3.0, 3.0, 0.0))
+    handle = bpy.context.active_object
+    handle.name = "Handle"
+    scenes.select([arm], arm)
+    bpy.ops.object.mode_set(mode="POSE")
+    c = arm.pose.bones["Root"].constraints.new("COPY_ROTATION")
+    c.target, c.mix_mode = handle, "ADD"
+    scenes.select_bones(arm, {"Tip"})
+    assert bpy.ops.spline_motion.bake_along_curve(path="Road") == {"FINISHED"}
+    handle.rotation_euler.x += 0.5
+    assert recipes.state(scene, arm, the_recipe(arm)) == recipes.CHANGED
+    scene.spline_motion.auto_update = True
+    bpy.context.view_layer.update()  # turned on: the stale bake is brought up to date
+    assert on_path(scene, path, arm)
+    handle.rotation_euler.y -= 0.4
+    bpy.context.view_layer.update()  # the handler sees the Empty move
+    assert recipes.state(scene, arm, the_recipe(arm)) == recipes.UP_TO_DATE
+    assert on_path(scene, path, arm)
+
+
+def test_a_driver_added_on_a_baked_channel_makes_the_update_fail_saying_why(scene):
+    path, arm = bake()
+    keys = key_values(arm, index=1).copy()
+    arm.pose.bones["Tip"].driver_add("location", 1)
+    assert recipes.state(scene, arm, the_recipe(arm)) == recipes.CHANGED
+    (o,) = update_bakes(bpy.context, scene)
+    assert o.status == "failed" and 'pose.bones["Tip"].location[1] is driven by a driver' in o.line()
+    assert np.array_equal(key_values(arm, index=1), keys)
+
+
+def test_an_armature_in_edit_mode_waits(scene):
+    path, arm = bake()
+    edit_path(path)
+    bpy.ops.object.mode_set(mode="EDIT")
+    (o,) = update_bakes(bpy.context, scene)
+    assert o.status == "skipped" and "Rig is in Edit Mode" in o.line()
+    bpy.ops.object.mode_set(mode="POSE")
+    assert [o.status for o in update_bakes(bpy.context, scene)] == ["updated"]
+    assert on_path(scene, path, arm)
+
+
 # ------------------------------------------------------------------ (c) hand edits
 def test_hand_edit_reads_edited_and_is_kept_unless_forced(scene):
     path, arm = bake()
