@@ -1,4 +1,6 @@
-"""Bake recipes: what ``bake_along_curve`` did, stored on each baked object.
+"""Bake recipes: what ``bake_along_curve`` did, stored on each baked object (for a pose
+bone: on its armature object, one recipe per bone, named by ``bone``; recipes stored
+before that field read as the object's own).
 
 A recipe (``SplineMotionBake``, in the collection ``Object.spline_motion_bakes``) holds
 the path object, every option of the bake (JSON of all the operator's properties, so
@@ -12,7 +14,10 @@ keyed, and two fingerprints (BLAKE2b, hex):
   parents of every object that moves it (parents and constraint targets, recursively)
   and a parent curve's Path Animation and its keys), the target's delta transforms
   and rotation mode, the frame range, and the scene's frame rate when the timing or
-  banking uses it;
+  banking uses it; for a pose bone, what places its head (``_bone_parts``: the
+  armature object, the bone's rest data, its parent chain's pose, keys, drivers and
+  constraints). Keyed channels are hashed by their F-curves, never by their value at
+  the current frame (scrubbing changes nothing);
 - ``keys``: the keys the bake wrote (every field of every key in the baked range of the
   baked channels): a different value later means the keys were edited by hand.
 

@@ -411,6 +411,25 @@ def test_a_recipe_without_the_bone_field_reads_as_the_objects(scene):
     check_on_path(Truth(path), np.array(h), frames)
 
 
+def test_scrubbing_leaves_an_object_under_a_keyed_parent_up_to_date(scene):
+    """The parent's keyed transform is read from its F-curves, not from the current frame."""
+    from tests.blender.scenes import convoy
+
+    road, _car, van = convoy(scene)
+    rig = bpy.data.objects["Rig"]
+    rig.keyframe_insert("location", frame=F0)
+    rig.location.x += 3.0
+    rig.keyframe_insert("location", frame=F1)
+    scenes.select([van], road)
+    assert bpy.ops.spline_motion.bake_along_curve() == {"FINISHED"}
+    for f in (F0, 17, F1):
+        scene.frame_set(f)
+        assert recipes.state(scene, van, van.spline_motion_bakes[0]) == recipes.UP_TO_DATE
+    key = anim.channels(rig).find("location", 0).keyframe_points[1]
+    key.co.y += 1.0
+    assert recipes.state(scene, van, van.spline_motion_bakes[0]) == recipes.CHANGED
+
+
 def test_rebake_cli_brings_a_saved_bone_bake_onto_the_edited_path(scene, tmp_path, capsys):
     path, arm = bake()
     edit_path(path)
