@@ -250,7 +250,8 @@ def _moves(p, own: bool) -> list:
     parts += [(c.type, c.name, _settings(c), tuple(t.name for t in _constraint_targets(c))) for c in p.constraints]
     if not own:
         animated = _animated_paths(p)
-        basis = (_channel_values(p, TRANSFORMS, "", animated) if any(path in TRANSFORMS for path, _i in animated)
+        basis = ((p.rotation_mode, _channel_values(p, TRANSFORMS, "", animated))
+                 if any(path in TRANSFORMS for path, _i in animated)
                  else np.array(p.matrix_basis, np.float64).tobytes())  # keyed: matrix_basis is the frame's
         parts += [basis, tuple(p.delta_location),
                   tuple(p.delta_rotation_euler), tuple(p.delta_rotation_quaternion), tuple(p.delta_scale),
@@ -396,7 +397,7 @@ def _bone_parts(pb) -> list:
     animated = _animated_paths(arm)
     keep = _bone_path_filter(pb, chain)
     ad = arm.animation_data
-    parts = ["bone", pb.name, arm.data.pose_position, tuple(np.sign(arm.scale)), *_moves(arm, own=True),
+    parts = ["bone", pb.name, arm.data.pose_position, arm.rotation_mode, *_moves(arm, own=True),
              _channel_values(arm, TRANSFORMS + DELTAS, "", animated), *_fcurves_parts(arm, keep),
              tuple(_driver_part(d) for d in (ad.drivers if ad is not None else ()) if keep(d.data_path, driver=True)),
              _nla_part(ad)]

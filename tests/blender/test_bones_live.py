@@ -141,6 +141,10 @@ def _edit_armature(arm):
     arm.rotation_euler.z -= 0.4
 
 
+def _edit_rotation_mode(arm):
+    arm.rotation_mode = "ZXY"  # the same Euler angles, another order: the armature turns
+
+
 def _edit_rest(arm):
     """Edit Mode: Tip's rest head moved (its rest matrix changes), back to Pose Mode."""
     bpy.ops.object.mode_set(mode="EDIT")
@@ -150,7 +154,7 @@ def _edit_rest(arm):
     bpy.ops.object.mode_set(mode="POSE")
 
 
-@pytest.mark.parametrize("edit", ["path", "root keys", "armature", "rest"])
+@pytest.mark.parametrize("edit", ["path", "root keys", "armature", "rotation mode", "rest"])
 def test_an_edit_makes_the_bake_changed_and_update_brings_the_head_back(scene, edit, capsys):
     path, arm = bake()
     assert on_path(scene, path, arm)
@@ -160,6 +164,8 @@ def test_an_edit_makes_the_bake_changed_and_update_brings_the_head_back(scene, e
         edit_root_keys(arm)
     elif edit == "armature":
         _edit_armature(arm)
+    elif edit == "rotation mode":
+        _edit_rotation_mode(arm)
     else:
         _edit_rest(arm)
     assert recipes.state(scene, arm, the_recipe(arm)) == recipes.CHANGED
@@ -267,6 +273,10 @@ def test_auto_update_follows_a_path_edit_and_a_root_key_edit(scene):
     assert on_path(scene, path, arm)
     assert others(arm) == before
     edit_root_keys(arm)
+    bpy.context.view_layer.update()
+    assert recipes.state(scene, arm, the_recipe(arm)) == recipes.UP_TO_DATE
+    assert on_path(scene, path, arm)
+    arm.pose.bones["Root"].location.z += 0.3  # posed in Pose Mode, not keyed (Root's location has no keys)
     bpy.context.view_layer.update()
     assert recipes.state(scene, arm, the_recipe(arm)) == recipes.UP_TO_DATE
     assert on_path(scene, path, arm)
