@@ -314,6 +314,28 @@ def test_panel_lists_the_bone_bake(scene):
     assert holder.layout.buttons["spline_motion.update_bakes"].bake == the_recipe(arm).bake_id
 
 
+def test_scopes_and_the_panels_one_bake_update(scene):
+    """Scope Selected without the armature leaves its bone bakes; Active (the armature in
+    Pose Mode) updates them; the panel's Update of one bake (``bake``) updates that one only."""
+    path = make_path()
+    arm = make_rig()
+    for name in ("Tip", "Free"):  # two separate bakes
+        scenes.select_bones(arm, {name})
+        assert bpy.ops.spline_motion.bake_along_curve(path="Road") == {"FINISHED"}
+    edit_path(path)
+    arm.select_set(False)
+    assert bpy.ops.spline_motion.update_bakes(scope="SELECTED") == {"FINISHED"}
+    assert {r.bone: recipes.state(scene, arm, r) for r in arm.spline_motion_bakes} == {
+        "Tip": recipes.CHANGED, "Free": recipes.CHANGED}
+    tip_id = the_recipe(arm, "Tip").bake_id
+    assert bpy.ops.spline_motion.update_bakes(scope="ACTIVE", bake=tip_id) == {"FINISHED"}
+    assert {r.bone: recipes.state(scene, arm, r) for r in arm.spline_motion_bakes} == {
+        "Tip": recipes.UP_TO_DATE, "Free": recipes.CHANGED}
+    assert on_path(scene, path, arm, "Tip") and not on_path(scene, path, arm, "Free")
+    assert bpy.ops.spline_motion.update_bakes(scope="ACTIVE") == {"FINISHED"}
+    assert on_path(scene, path, arm, "Free")
+
+
 # ------------------------------------------------------------------ (f) bones baked together
 def _gap(scene, path, arm):
     """Path distances (n,) of Tip and Free at every frame, and their distance off the path."""
