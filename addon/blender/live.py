@@ -100,12 +100,13 @@ def stale_recipes(scene, changed: set[int]) -> dict:
     out = {}
     if not changed:
         return out
-    for ob in recipes.baked_objects(scene):
-        if changed.isdisjoint(_depends_on(scene, ob)):
-            continue
-        for i, r in enumerate(ob.spline_motion_bakes):
-            if recipes.stale(scene, ob, r):
-                out[(ob.as_pointer(), i)] = recipes.CHANGED
+    with recipes.batch():  # reads only
+        for ob in recipes.baked_objects(scene):
+            if changed.isdisjoint(_depends_on(scene, ob)):
+                continue
+            for i, r in enumerate(ob.spline_motion_bakes):
+                if recipes.stale(scene, ob, r):
+                    out[(ob.as_pointer(), i)] = recipes.CHANGED
     return out
 
 
@@ -148,8 +149,9 @@ def _update(context, scene, find) -> None:
 
 
 def _all_stale(scene) -> dict:
-    return {(ob.as_pointer(), i): recipes.CHANGED for ob in recipes.baked_objects(scene)
-            for i, r in enumerate(ob.spline_motion_bakes) if recipes.stale(scene, ob, r)}
+    with recipes.batch():  # reads only
+        return {(ob.as_pointer(), i): recipes.CHANGED for ob in recipes.baked_objects(scene)
+                for i, r in enumerate(ob.spline_motion_bakes) if recipes.stale(scene, ob, r)}
 
 
 @persistent

@@ -364,6 +364,45 @@ def _nla_part(ad) -> tuple:
     return (getattr(ad.action, "name", None), ad.action_blend_type, ad.action_influence, ad.use_tweak_mode, strips)
 
 
+def _bone_prefix(path: str) -> str | None:
+    """``pose.bones["name"]`` at the start of a bone's data path, or None for a path of
+    the object itself (names are escaped as ``path_from_id`` writes them)."""
+    if not path.startswith('pose.bones["'):
+        return None
+    end = path.find('"]', 12)
+    while end > 0 and (end - len(path[:end].rstrip("\\"))) % 2:  # an escaped quote: look further
+        end = path.find('"]', end + 1)
+    return path[:end + 2] if end > 0 else path
+
+
+_BATCH: dict = {}  # inside ``batch()``: {"on": True, armature pointer: {bone prefix or None: [F-curves]}}
+
+
+@contextlib.contextmanager
+def batch():
+    """Inside the block, which must not change any F-curve, each armature's F-curves are
+    grouped by bone once for all the bone recipes read there (``stale_recipes``)."""
+    _BATCH.clear()
+    _BATCH["on"] = True
+    try:
+        yield
+    finally:
+        _BATCH.clear()
+
+
+def _fcurves_by_bone(arm, chans) -> dict:
+    """{``pose.bones["name"]`` or None (the object's own): [F-curves]} of the armature's action."""
+    key = arm.as_pointer()
+    if key in _BATCH:
+        return _BATCH[key]
+    out = {}
+    for fc in chans:
+        out.setdefault(_bone_prefix(fc.data_path), []).append(fc)
+    if _BATCH.get("on"):
+        _BATCH[key] = out
+    return out
+
+
 def _bone_path_filter(pb, chain: list):
     """``keep(data_path, driver=False)`` for the armature's F-curves and drivers a bake of
     ``pb`` reads: the armature object's own (not a bone's), every channel of the other
@@ -371,16 +410,14 @@ def _bone_path_filter(pb, chain: list):
     and what does not move its head); a driver on its transform too (it would override
     the baked keys: the update then refuses, saying so)."""
     own = pb.path_from_id()
-    prefixes = tuple(b.path_from_id() for b in chain if b != pb)
+    others = {b.path_from_id() for b in chain if b != pb}
     skip = {f"{own}.{name}" for name in TRANSFORMS}
 
-    def of(path: str, prefix: str) -> bool:
-        return path.startswith(prefix) and path[len(prefix):len(prefix) + 1] in {".", "["}
-
     def keep(path: str, driver: bool = False) -> bool:
-        if not path.startswith("pose.bones["):
+        prefix = _bone_prefix(path)
+        if prefix is None or prefix in others:
             return True
-        return any(of(path, p) for p in prefixes) or (of(path, own) and (driver or path not in skip))
+        return prefix == own and (driver or path not in skip)
 
     return keep
 
@@ -391,16 +428,29 @@ def _bone_parts(pb) -> list:
     and deltas, keys and drivers of the object, NLA, Pose Position) and what moves it
     (``dependencies``); the rest data of the bone and of its ``bone_chain``; those bones'
     channel values, keys, drivers and constraints (and the objects those constraints
-    read); the bone's own rotation mode and constraints; and every IK in the armature."""
+    read); the bone's own rotation mode and constraints; and every IK in the armature.
+    Each F-curve's path is read once (a rig's action may hold thousands; in ``batch()``
+    once for all its bones' recipes); the kept ones are hashed in path order."""
     arm = pb.id_data
     chain = bone_chain(pb)
-    animated = _animated_paths(arm)
     keep = _bone_path_filter(pb, chain)
     ad = arm.animation_data
+    chans = anim.channels(arm) if ad is not None and ad.action is not None else None
+    kept = []
+    if chans is not None:
+        groups = _fcurves_by_bone(arm, chans)
+        for prefix in {None, *(b.path_from_id() for b in chain)}:
+            kept += [fc for fc in groups.get(prefix, ()) if keep(fc.data_path)]
+        kept.sort(key=lambda fc: (fc.data_path, fc.array_index))
+    drivers = [d for d in (ad.drivers if ad is not None else ()) if keep(d.data_path, driver=True)]
+    animated = {(fc.data_path, fc.array_index) for fc in kept if not fc.mute}
+    animated |= {(d.data_path, d.array_index) for d in drivers}
+    if ad is not None and any(len(t.strips) and not t.mute for t in ad.nla_tracks):
+        animated.add(("*", -1))  # NLA strips may set any channel: values are not read
     parts = ["bone", pb.name, arm.data.pose_position, arm.rotation_mode, *_moves(arm, own=True),
-             _channel_values(arm, TRANSFORMS + DELTAS, "", animated), *_fcurves_parts(arm, keep),
-             tuple(_driver_part(d) for d in (ad.drivers if ad is not None else ()) if keep(d.data_path, driver=True)),
-             _nla_part(ad)]
+             _channel_values(arm, TRANSFORMS + DELTAS, "", animated),
+             *([_fcurve_part(fc) for fc in kept] if chans is not None else [b"no keys"]),
+             tuple(_driver_part(d) for d in drivers), _nla_part(ad)]
     if arm.data.animation_data is not None:
         parts += _fcurves_parts(arm.data)
     parts += [pb.rotation_mode, *_constraints_part(pb)]
