@@ -63,6 +63,7 @@ def edit_root_keys(arm) -> None:
     pb = arm.pose.bones["Root"]
     pb.rotation_quaternion = Quaternion((0.3, 0.1, 1.0), 0.9)
     pb.keyframe_insert("rotation_quaternion", frame=20)
+    bpy.context.scene.frame_set(bpy.context.scene.frame_current)  # the pose plays the keys again
 
 
 def heads(scene, arm, name="Tip"):
@@ -185,6 +186,24 @@ def test_an_edit_makes_the_bake_changed_and_update_brings_the_head_back(scene, e
     tip = (key_values(arm).tobytes(), key_values(arm, index=2).tobytes())
     assert [o.status for o in update_bakes(bpy.context, scene)] == ["up to date"]
     assert (key_values(arm).tobytes(), key_values(arm, index=2).tobytes()) == tip
+
+
+def test_a_parent_named_with_a_quote_and_a_backslash_is_read(scene):
+    """Bone names are escaped in data paths (``pose.bones["Ro\\"ot\\\\"]``): a parent so
+    named still has its keys read."""
+    path = make_path()
+    arm = make_rig()
+    arm.pose.bones["Root"].name = 'Ro"ot\\'
+    scenes.select_bones(arm, {"Tip"})
+    assert bpy.ops.spline_motion.bake_along_curve(path="Road") == {"FINISHED"}
+    assert any(fc.data_path.startswith('pose.bones["Ro\\"ot\\\\"]') for fc in anim.channels(arm))
+    pb = arm.pose.bones['Ro"ot\\']
+    pb.rotation_quaternion = Quaternion((0.3, 0.1, 1.0), 0.9)
+    pb.keyframe_insert("rotation_quaternion", frame=20)
+    scene.frame_set(scene.frame_current)  # the pose plays the keys again: only the keys changed
+    assert recipes.state(scene, arm, the_recipe(arm)) == recipes.CHANGED
+    assert [o.status for o in update_bakes(bpy.context, scene)] == ["updated"]
+    assert on_path(scene, path, arm)
 
 
 def test_edits_that_do_not_move_the_head_leave_it_up_to_date(scene):
