@@ -58,12 +58,15 @@ def edit_path(path, dx=0.6) -> None:
     bp.handle_right.y -= 0.7 * dx
 
 
-def edit_root_keys(arm) -> None:
-    """Re-key Root's rotation at frame 20 (as in the Graph Editor: the key and its handles move)."""
+def edit_root_keys(arm, replay: bool = True) -> None:
+    """Re-key Root's rotation at frame 20 (as in the Graph Editor: the key and its handles
+    move); ``replay``: the pose plays the keys again at the current frame (``frame_set``,
+    which sends no depsgraph update to handlers: not before an Auto Update check)."""
     pb = arm.pose.bones["Root"]
     pb.rotation_quaternion = Quaternion((0.3, 0.1, 1.0), 0.9)
     pb.keyframe_insert("rotation_quaternion", frame=20)
-    bpy.context.scene.frame_set(bpy.context.scene.frame_current)  # the pose plays the keys again
+    if replay:
+        bpy.context.scene.frame_set(bpy.context.scene.frame_current)
 
 
 def heads(scene, arm, name="Tip"):
@@ -291,7 +294,7 @@ def test_auto_update_follows_a_path_edit_and_a_root_key_edit(scene):
     assert recipes.state(scene, arm, the_recipe(arm)) == recipes.UP_TO_DATE
     assert on_path(scene, path, arm)
     assert others(arm) == before
-    edit_root_keys(arm)
+    edit_root_keys(arm, replay=False)
     bpy.context.view_layer.update()
     assert recipes.state(scene, arm, the_recipe(arm)) == recipes.UP_TO_DATE
     assert on_path(scene, path, arm)
