@@ -358,6 +358,32 @@ def test_scopes_and_the_panels_one_bake_update(scene):
     assert on_path(scene, path, arm, "Free")
 
 
+def test_a_renamed_bone_reads_bone_missing_and_is_skipped(scene):
+    path, arm = bake()
+    keys = key_values(arm).copy()
+    arm.pose.bones["Tip"].name = "Hand"  # Blender renames the F-curves' paths too
+    edit_path(path)
+    assert recipes.state(scene, arm, the_recipe(arm)) == recipes.NO_BONE
+    (o,) = update_bakes(bpy.context, scene)
+    assert o.status == "skipped" and "no longer in the armature" in o.line()
+    assert np.array_equal(key_values(arm, 'pose.bones["Hand"].location'), keys)
+
+
+def test_a_shift_d_copy_of_the_armature_follows_the_path_too(scene):
+    path, arm = bake()
+    bpy.ops.object.mode_set(mode="OBJECT")
+    scenes.select([arm], arm)
+    bpy.ops.object.duplicate()
+    copy = bpy.context.active_object
+    assert copy != arm and [r.bone for r in copy.spline_motion_bakes] == ["Tip"]
+    copy.location.y += 1.5  # the copy moved aside: its bone's keys now put the head elsewhere
+    edit_path(path)
+    outcomes = {o.name: o.status for o in update_bakes(bpy.context, scene)}
+    assert outcomes == {"Rig: Tip": "updated", f"{copy.name}: Tip": "updated"}
+    assert on_path(scene, path, arm) and on_path(scene, path, copy)
+    assert the_recipe(arm).bake_id != the_recipe(copy).bake_id  # the copy's bake is its own
+
+
 # ------------------------------------------------------------------ (f) bones baked together
 def _gap(scene, path, arm):
     """Path distances (n,) of Tip and Free at every frame, and their distance off the path."""
