@@ -29,6 +29,7 @@ from .ops_common import (
     check_editable,
     check_frame_span,
     fit_sparse,
+    progress,
     rotation_channel_values,
     selected_others,
 )
@@ -634,10 +635,12 @@ def _compute_stack(opts, targets: list) -> list:
     return out
 
 
-def plan_all(objects, opts) -> list:
+def plan_all(objects, opts, context=None) -> list:
     """[(owner, keys, frame range, note)] for every target in ``objects`` (objects or pose
     bones), the F-curves of each ID indexed once for all its bones; every target is checked
-    and read before any is computed, and bones keyed alike are computed together."""
+    and read before any is computed, and bones keyed alike are computed together. With
+    ``context``, a progress indicator when the frames smoothed, summed over the targets,
+    exceed the preferences' Progress Above."""
     indexes: dict = {}
     targets = []
     for owner in objects:
@@ -647,19 +650,31 @@ def plan_all(objects, opts) -> list:
             fcurves = indexes[ob.as_pointer()] = FCurveIndex(ob)
         check_target(ob, owner, opts, fcurves)
         targets.append((ob, owner, read_rotation_keys(ob, owner, opts, fcurves), fcurves))
-    return compute_all(opts, targets)
+    if context is None:
+        return compute_all(opts, targets)
+    frames = int(sum(rk.span[1] - rk.span[0] + 1 for _ob, _owner, rk, _fc in targets))
+    with progress(context, frames) as update:
+        return compute_all(opts, targets, update)
 
 
-def compute_all(opts, targets: list) -> list:
+def compute_all(opts, targets: list, report_progress=None) -> list:
     """[(owner, keys, frame range, note)] for targets [(ob, owner, rk, fcurves)] (checked and
-    read): groups of bones keyed alike in one pass (``_stacks``), the others one by one."""
+    read): groups of bones keyed alike in one pass (``_stacks``), the others one by one;
+    ``report_progress(fraction)`` after each group and each target computed alone."""
     plans: list = [None] * len(targets)
+    done = 0
     for group in _stacks(opts, targets):
         for i, plan in zip(group, _compute_stack(opts, [targets[i] for i in group])):
             plans[i] = (targets[i][1], *plan)
+        done += len(group)
+        if report_progress is not None:
+            report_progress(done / len(targets))
     for i, (ob, owner, rk, fcurves) in enumerate(targets):
         if plans[i] is None:
             plans[i] = (owner, *compute_keys(ob, owner, opts, rk, fcurves))
+            done += 1
+            if report_progress is not None:
+                report_progress(done / len(targets))
     return plans
 
 
@@ -670,7 +685,7 @@ def run_smooth(context, scene, objects, opts) -> str:
     if not objects:
         raise SplineMotionError("select the objects (or, in Pose Mode, the bones) whose rotation keys should be "
                                 "smoothed")
-    plans = plan_all(objects, opts)
+    plans = plan_all(objects, opts, context)
     write_planned(plans, opts.new_action)
     parts = []
     for owner, keys, rng, note in plans:

@@ -51,7 +51,8 @@ class SPLINE_MOTION_AP_preferences(bpy.types.AddonPreferences):
         name="Key Every", description="Default spacing of dense keys (frames)", default=1, min=1,
     )
     progress_frames: IntProperty(
-        name="Progress Above", description="Show a progress indicator on bakes of more frames than this",
+        name="Progress Above", description="Show a progress indicator on bakes of more frames than this "
+        "(Smooth Rotation: the frames summed over the objects or bones)",
         default=2000, min=0,
     )
 
