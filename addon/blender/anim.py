@@ -117,3 +117,16 @@ def sharing_users(id_data) -> list[str]:
             continue
         out.append(other.name)
     return out
+
+
+def muted(fc) -> str | None:
+    """None when Blender plays F-curve ``fc``; else why not, as a clause to follow "is
+    muted": '' when the F-curve itself is muted, " (its group 'G' is)" when its group is
+    and that mutes it (up to 4.3; from 4.4, layered actions, a muted group's channels
+    still play: measured with ``frame_set`` on 4.2, 4.5, 5.0 and 5.3)."""
+    if fc.mute:
+        return ""
+    group = fc.group
+    if not LAYERED and group is not None and group.mute:
+        return f" (its group '{group.name}' is)"
+    return None

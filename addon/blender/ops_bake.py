@@ -29,7 +29,14 @@ from .bones import (
 )
 from .errors import SplineMotionError
 from .frame_ranges import frame_range, key_frames, scene_fps
-from .ops_common import SplineMotionOperator, check_editable, check_hierarchy, progress, selected_others
+from .ops_common import (
+    SplineMotionOperator,
+    check_editable,
+    check_hierarchy,
+    check_path_sources,
+    progress,
+    selected_others,
+)
 from .sparse import fit_sparse
 from .targets import (
     active_constraints,
@@ -277,6 +284,7 @@ def plan_bake(context, scene, objects, path_ob, opts, report_progress=None) -> P
         check_hierarchy(objects, path_ob)
         for ob in objects:
             _check_deltas(ob)
+    check_path_sources(objects, path_ob)
     motion, path = plan_motion(context, scene, path_ob, opts)
     notes, warnings = list(motion.notes), _path_warnings(path_ob)
     sparse = opts.key_mode == "SPARSE"

@@ -141,6 +141,95 @@ def check_hierarchy(objects: list, path_ob=None) -> None:
         p = p.parent
 
 
+def _pointer_objects(struct) -> list:
+    """The objects that the Object-valued properties of ``struct`` (a modifier or a
+    constraint) point to, each with its bone (``subtarget``) when it names one."""
+    import bpy
+
+    out = []
+    for prop in struct.bl_rna.properties:
+        if prop.type == "POINTER" and getattr(prop.fixed_type, "identifier", "") == "Object":
+            ob = getattr(struct, prop.identifier, None)
+            if isinstance(ob, bpy.types.Object):
+                out.append((ob, getattr(struct, "subtarget", "") or None))
+    for t in getattr(struct, "targets", ()):  # Armature constraint targets
+        if getattr(t, "target", None) is not None:
+            out.append((t.target, getattr(t, "subtarget", "") or None))
+    return out
+
+
+def path_sources(path_ob) -> list[tuple]:
+    """What moves or deforms ``path_ob``, transitively: [(object, bone name or None, how)]
+    for its modifiers' objects (a Hook's target, a Lattice, an Armature: bone None when
+    the whole rig deforms it, marked ``"*"``), its parents (a parent bone by name) and
+    constraint targets, and theirs; ``how`` says the way, from the path (for messages)."""
+    todo = [(path_ob, None, "")]
+    seen = {(path_ob.as_pointer(), None)}
+    out = []
+
+    def add(ob, bone, how):
+        if (ob.as_pointer(), bone) not in seen:
+            seen.add((ob.as_pointer(), bone))
+            out.append((ob, bone, how))
+            todo.append((ob, bone, how))
+
+    for m in getattr(path_ob, "modifiers", ()):
+        if m.show_viewport or m.show_render:
+            for ob, bone in _pointer_objects(m):
+                bone = bone or ("*" if m.type == "ARMATURE" else None)
+                named = f" ({bone})" if bone and bone != "*" else ""
+                add(ob, bone, f"its {m.type.title()} modifier '{m.name}' uses {ob.name}{named}")
+    while todo:
+        ob, bone, how = todo.pop(0)
+        then = f"{how}, " if how else ""
+        if bone not in (None, "*") and ob.pose is not None and bone in ob.pose.bones:
+            for c in ob.pose.bones[bone].constraints:
+                if not c.mute:
+                    for q, sub in _pointer_objects(c):
+                        add(q, sub, f"{then}whose bone {bone} has a constraint to {q.name}")
+        if ob.parent is not None:
+            pb = ob.parent_bone if ob.parent_type == "BONE" and ob.parent_bone else None
+            add(ob.parent, pb, f"{then}whose parent is {ob.parent.name}{f' (bone {pb})' if pb else ''}"
+                if how else f"its parent is {ob.parent.name}")
+        for c in ob.constraints:
+            if not c.mute:
+                for q, sub in _pointer_objects(c):
+                    add(q, sub, f"{then}{'whose' if how else 'its'} {c.type.replace('_', ' ').title()} constraint "
+                                f"follows {q.name}")
+    return out
+
+
+def check_path_sources(baked: list, path_ob) -> None:
+    """Refuse a bake whose path moves with what it bakes: a Hook (or Lattice, Armature,
+    parent, constraint, ...) through which a baked object, or a baked bone or a bone
+    under it, moves the path: the keys would drag their own path (Blender plays them off
+    it). ``baked``: the objects or pose bones of the bake."""
+    objects = {ob.as_pointer() for ob in baked if not hasattr(ob, "bone")}
+    bones = [pb for pb in baked if hasattr(pb, "bone")]
+    for ob, bone, how in path_sources(path_ob):
+        hit = None
+        if ob.as_pointer() in objects:
+            hit = ob.name
+        elif bone is not None:
+            for pb in bones:
+                if pb.id_data != ob:
+                    continue
+                if bone == "*":
+                    hit = f"{ob.name}: {pb.name}"
+                elif bone in ob.pose.bones:
+                    moved = ob.pose.bones[bone]
+                    if moved == pb or pb in moved.parent_recursive:
+                        hit = f"{ob.name}: {pb.name}"
+                if hit:
+                    break
+        if hit:
+            raise SplineMotionError(
+                f"the path {path_ob.name} moves with {hit}, which this bake moves ({how}): the keys would drag "
+                f"their own path and play off it; bake something that does not move the path, or remove, apply or "
+                f"retarget that link first"
+            )
+
+
 def check_editable(ob, new_action: bool = False) -> None:
     """Refuse objects we cannot key without side effects: linked from a library (a
     library override is keyable once editable), playing an action linked from a library

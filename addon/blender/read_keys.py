@@ -151,6 +151,12 @@ class FCurveEvaluator:
         n = len(kp)
         if n == 0:
             raise SplineMotionError(f"the F-curve {_describe_fcurve(fcurve)} has no keyframes")
+        from .anim import muted
+
+        why = muted(fcurve)
+        if why is not None:
+            raise SplineMotionError(f"the F-curve {_describe_fcurve(fcurve)} is muted{why}: Blender does not play "
+                                    "its keys; unmute it (or delete it) first")
         mods = [m for m in fcurve.modifiers if not m.mute and m.active]
         if mods:
             raise SplineMotionError(

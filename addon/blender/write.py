@@ -170,6 +170,10 @@ def validate(id_data, keys: list[ChannelKeys], frame_range: tuple[float, float] 
         if existing is not None and len(existing.modifiers):
             raise SplineMotionError(f"{id_data.name}: the F-curve of {name} has modifiers, which would change the "
                                     "baked motion; remove or apply them first")
+        why = anim.muted(existing) if existing is not None else None
+        if why is not None:
+            raise SplineMotionError(f"{id_data.name}: the F-curve of {name} is muted{why}, so Blender would not "
+                                    "play the keys written there; unmute it first")
 
 
 def read_key_fields(fc) -> dict[str, np.ndarray]:

@@ -321,7 +321,7 @@ def _connected(arm):
 
 
 def _muted(arm):
-    """The Tip's location F-curves muted: the keys would be written but not played."""
+    """The Tip's location F-curves muted: the keys would be written but not played (refused before writing)."""
     pb = arm.pose.bones["Tip"]
     pb.keyframe_insert("location", frame=1)
     for fc in anim.channels(arm):
@@ -361,7 +361,7 @@ def _live_baked(arm):
     (_uneven, {"orientation": "FOLLOW"}, "scale unevenly"),
     (_shared, {}, "shares its action"),
     (_with_parent, {}, "Rig: Tip is a child of"),
-    (_muted, {}, "after writing the keys, Rig: Tip plays"),
+    (_muted, {}, r"the F-curve of pose.bones\[\"Tip\"\].location\[0\] is muted"),
     (None, {"path": ""}, "in Pose Mode, Bake Along Curve needs the path named in Path"),
     (None, {"path": "Rig"}, "not a Curve or Curves object"),
     (None, {"key_mode": "SPARSE"}, "sparse keys need everything that moves Rig: Tip"),
