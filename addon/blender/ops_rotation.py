@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 
-from . import anim, properties
+from . import properties
 from .bones import channel_group, in_pose_mode, is_bone, label, selected_bones
 from .errors import SplineMotionError
 from .ops_common import (
@@ -35,7 +35,14 @@ from .ops_common import (
 )
 from .ops_retime import sparse_warning, whole_key_frames
 from .read_keys import COMPONENTS, needed_components
-from .write import TRANSFORM_GROUP, ChannelKeys, validate, write_channels
+from .write import (
+    TRANSFORM_GROUP,
+    ChannelKeys,
+    keep_linear_extrapolation,
+    linear_extrapolation_ends,
+    validate,
+    write_channels,
+)
 
 FD_STEP = 1e-3  # frames: central differences of Euler / axis-angle slopes for sparse keys
 
@@ -678,105 +685,6 @@ def compute_all(opts, targets: list, report_progress=None) -> list:
     return plans
 
 
-@dataclass
-class _LinearEnds:
-    """What a Linear-extrapolated F-curve played beyond the frames it is smoothed over:
-    its slopes (value per frame) before ``lo`` and after ``hi``, and the scale factors
-    (``scale_lo``, ``scale_hi``) from the played channel vector to the written one at
-    each end (a quaternion written as -q or normalized plays the same rotation)."""
-
-    id_data: object
-    data_path: str
-    index: int
-    lo: float
-    hi: float
-    slope_lo: float
-    slope_hi: float
-    scale_lo: float = 1.0
-    scale_hi: float = 1.0
-
-
-def _end_scale(path: str, index: int, played: np.ndarray, written: np.ndarray) -> float:
-    """The factor c with written ~ c * played for the part of the rotation channel
-    vector that component ``index`` belongs to (a quaternion; an axis-angle's axis); 1
-    for Euler angles and an axis-angle's angle (the rotation they play is unchanged
-    when the extrapolated values keep their slopes)."""
-    if path == "rotation_quaternion":
-        part = slice(0, 4)
-    elif path == "rotation_axis_angle" and index > 0:
-        part = slice(1, 4)
-    else:
-        return 1.0
-    v, w = played[part], written[part]
-    vv = float(v @ v)
-    return float(w @ v) / vv if vv > 0 else 1.0
-
-
-def linear_ends(plans) -> list[_LinearEnds]:
-    """Before writing ``plans`` [(owner, keys, frame range, note)]: every existing F-curve
-    they write that has Linear extrapolation (Blender plays it beyond its end keys), with
-    its played slopes just outside the smoothed frames (``fcurve.evaluate``: exact there,
-    the extrapolation is a straight line) and the end scale factors."""
-    from .read_keys import rotation_path
-
-    out = []
-    indexes: dict = {}
-    for owner, keys, _rng, _note in plans:
-        ob = owner.id_data
-        fcurves = indexes.get(ob.as_pointer())
-        if fcurves is None:
-            fcurves = indexes[ob.as_pointer()] = FCurveIndex(ob)
-        path, size = rotation_path(owner)
-        linear = [(ck, fcurves.find(ck.data_path, ck.index)) for ck in keys]
-        linear = [(ck, fc) for ck, fc in linear if fc is not None and fc.extrapolation == "LINEAR"]
-        if not linear:
-            continue
-        lo, hi = float(keys[0].frames[0]), float(keys[0].frames[-1])
-        played = np.empty((2, size))
-        written = np.empty((2, size))
-        static = np.array(getattr(owner, path), dtype=float).reshape(-1)
-        for i in range(size):
-            fc = fcurves.find(owner.path_from_id(path), i)
-            played[:, i] = (fc.evaluate(lo), fc.evaluate(hi)) if fc is not None else static[i]
-        written[:] = played
-        for ck in keys:
-            written[:, ck.index] = ck.values[0], ck.values[-1]
-        for ck, fc in linear:
-            out.append(_LinearEnds(
-                ob, ck.data_path, ck.index, lo, hi,
-                fc.evaluate(lo) - fc.evaluate(lo - 1.0), fc.evaluate(hi + 1.0) - fc.evaluate(hi),
-                _end_scale(path, ck.index, played[0], written[0]), _end_scale(path, ck.index, played[1], written[1]),
-            ))
-    return out
-
-
-def keep_linear_ends(ends: list[_LinearEnds]) -> None:
-    """After writing: give each F-curve of ``ends`` end keys whose Linear extrapolation
-    plays what it played before beyond the smoothed frames. Blender extrapolates from a
-    Bezier end key along its outer handle (from a Linear one, towards its neighbour), so
-    the outer keys become Bezier with Free handles along the old slopes; a first segment
-    that was Linear keeps its straight line (inner handles at a third of it)."""
-    for e in ends:
-        fc = anim.channels(e.id_data).find(e.data_path, e.index)
-        kp = fc.keyframe_points if fc is not None else ()
-        if len(kp) < 2:
-            continue
-        first, second, last = kp[0], kp[1], kp[-1]
-        (x0, y0), (x1, y1) = first.co, second.co
-        if first.interpolation == "LINEAR":  # the same straight line as a Bezier segment
-            second.handle_left_type = second.handle_right_type = "FREE"
-            first.interpolation = "BEZIER"
-            first.handle_left_type = first.handle_right_type = "FREE"
-            first.handle_right = (x0 + (x1 - x0) / 3.0, y0 + (y1 - y0) / 3.0)
-            second.handle_left = (x0 + 2.0 * (x1 - x0) / 3.0, y0 + 2.0 * (y1 - y0) / 3.0)
-        first.handle_left_type = first.handle_right_type = "FREE"
-        first.handle_left = (x0 - 1.0, y0 - e.scale_lo * e.slope_lo)
-        xn, yn = last.co
-        last.interpolation = "BEZIER"  # the last key's own interpolation plays nothing inside
-        last.handle_left_type = last.handle_right_type = "FREE"
-        last.handle_right = (xn + 1.0, yn + e.scale_hi * e.slope_hi)
-
-
 def run_smooth(context, scene, objects, opts) -> str:
     """Smooth the rotation of ``objects`` (objects, or pose bones whose channels are
     F-curves of their armature object); returns the report. Everything is planned and
@@ -785,9 +693,9 @@ def run_smooth(context, scene, objects, opts) -> str:
         raise SplineMotionError("select the objects (or, in Pose Mode, the bones) whose rotation keys should be "
                                 "smoothed")
     plans = plan_all(objects, opts, context)
-    ends = linear_ends(plans)
+    ends = [e for owner, keys, _rng, _note in plans for e in linear_extrapolation_ends(owner.id_data, keys)]
     write_planned(plans, opts.new_action)
-    keep_linear_ends(ends)
+    keep_linear_extrapolation(ends)
     parts = []
     for owner, keys, rng, note in plans:
         channel = keys[0].data_path.rsplit(".", 1)[-1]

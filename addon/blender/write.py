@@ -476,3 +476,103 @@ def _set_path(id_data, data_path: str, value) -> None:
     """``id_data.<data_path> = value`` for a plain name or a nested path (``pose.bones["B"].location``)."""
     owner, dot, name = data_path.rpartition(".")
     setattr(id_data.path_resolve(owner) if dot else id_data, name, value)
+
+
+# ------------------------------------------------------------------- Linear extrapolation
+@dataclass
+class LinearEnd:
+    """One end of an F-curve with Linear extrapolation that a write replaces (its first
+    key, ``side`` -1, or its last, +1): the slope (value per frame) Blender played beyond
+    ``frame`` before the write, times ``scale``, the factor from the played channel
+    vector to the written one there (a quaternion written as -q or normalized plays the
+    same rotation along c times the same slope)."""
+
+    id_data: object
+    data_path: str
+    index: int
+    side: int
+    frame: float
+    slope: float
+
+
+def _end_scale(id_data, data_path: str, index: int, frame: float, written: dict) -> float:
+    """c with written ~ c * played at ``frame`` for the part of the vector property
+    ``data_path`` that component ``index`` belongs to (a quaternion; an axis-angle's
+    axis); 1 for everything else (locations, Euler angles, an axis-angle's angle).
+    ``written``: {index: value at frame} of the keys to write."""
+    base = data_path.rsplit(".", 1)[-1]
+    if base == "rotation_quaternion":
+        part = range(4)
+    elif base == "rotation_axis_angle" and index > 0:
+        part = range(1, 4)
+    else:
+        return 1.0
+    chans = anim.channels(id_data)
+    static = id_data.path_resolve(data_path)
+    v, w = np.empty(len(part)), np.empty(len(part))
+    for j, i in enumerate(part):
+        fc = chans.find(data_path, i) if chans is not None else None
+        v[j] = fc.evaluate(frame) if fc is not None else static[i]
+        w[j] = written.get(i, v[j])
+    vv = float(v @ v)
+    return float(w @ v) / vv if vv > 0 else 1.0
+
+
+def linear_extrapolation_ends(id_data, keys: list[ChannelKeys]) -> list[LinearEnd]:
+    """Before writing ``keys`` into ``id_data``: each end of an existing F-curve with
+    Linear extrapolation (and no modifiers) whose end key the write replaces (no old key
+    beyond the written ones), with the slope Blender played beyond it (``fcurve.evaluate``
+    one frame out: exact, the extrapolation is a straight line)."""
+    chans = anim.channels(id_data)
+    if chans is None:
+        return []
+    out = []
+    by_path: dict = {}
+    for ck in keys:
+        by_path.setdefault(ck.data_path, {})[ck.index] = ck
+    for path, cks in by_path.items():
+        for i, ck in cks.items():
+            fc = chans.find(path, i)
+            if fc is None or fc.extrapolation != "LINEAR" or len(fc.modifiers) or len(fc.keyframe_points) < 2:
+                continue
+            kp = fc.keyframe_points
+            for side, frame, old in ((-1, float(ck.frames[0]), kp[0].co[0]), (1, float(ck.frames[-1]), kp[-1].co[0])):
+                if side * (old - frame) > FRAME_EPS:  # an old key beyond the written ones stays the end
+                    continue
+                k = 0 if side < 0 else -1
+                written = {j: float(c.values[k]) for j, c in cks.items()}
+                slope = side * (fc.evaluate(frame + side) - fc.evaluate(frame))
+                out.append(LinearEnd(id_data, path, i, side, frame,
+                                     slope * _end_scale(id_data, path, i, frame, written)))
+    return out
+
+
+def keep_linear_extrapolation(ends: list[LinearEnd]) -> None:
+    """After writing: give each end of ``ends`` an end key from which Linear
+    extrapolation plays what it played before beyond the written frames. Blender
+    extrapolates from a Bezier end key along its outer handle (from a Linear one towards
+    its neighbour), so the end key becomes Bezier with Free handles, its outer handle
+    along the old slope; a first segment that was Linear keeps its straight line (its
+    inner handles at a third of it); the last key's own interpolation plays nothing."""
+    for e in ends:
+        fc = anim.channels(e.id_data).find(e.data_path, e.index)
+        kp = fc.keyframe_points if fc is not None else ()
+        if len(kp) < 2:
+            continue
+        if e.side < 0:
+            first, second = kp[0], kp[1]
+            (x0, y0), (x1, y1) = first.co, second.co
+            if first.interpolation == "LINEAR":
+                second.handle_left_type = second.handle_right_type = "FREE"
+                first.interpolation = "BEZIER"
+                first.handle_left_type = first.handle_right_type = "FREE"
+                first.handle_right = (x0 + (x1 - x0) / 3.0, y0 + (y1 - y0) / 3.0)
+                second.handle_left = (x0 + 2.0 * (x1 - x0) / 3.0, y0 + 2.0 * (y1 - y0) / 3.0)
+            first.handle_left_type = first.handle_right_type = "FREE"
+            first.handle_left = (x0 - 1.0, y0 - e.slope)
+        else:
+            last = kp[-1]
+            xn, yn = last.co
+            last.interpolation = "BEZIER"
+            last.handle_left_type = last.handle_right_type = "FREE"
+            last.handle_right = (xn + 1.0, yn + e.slope)

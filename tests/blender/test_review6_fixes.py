@@ -336,3 +336,31 @@ def test_constant_extrapolation_keeps_linear_end_keys(scene):
     for fc in anim.channels(arm):
         ipo = {k.interpolation for k in fc.keyframe_points}
         assert ipo == {"LINEAR"}
+
+
+def test_retime_keeps_what_linear_extrapolation_plays_beyond_the_keys(scene):
+    """Retime Motion rewrites the location keys between the first and the last: beyond
+    them, Linear extrapolation plays the same positions as before (0.38 and 0.50 off)."""
+    cube = _cube((0.0, 0.0, 0.0))
+    for f, p in ((10, (0, 0, 0)), (20, (2, 1, 0)), (30, (3, 3, 1)), (40, (5, 3, 2))):
+        cube.location = p
+        cube.keyframe_insert("location", frame=f)
+    for fc in anim.channels(cube):
+        fc.extrapolation = "LINEAR"
+    select([], cube)
+
+    def played():
+        out = []
+        for f in SUB:
+            scene.frame_set(int(f), subframe=float(f - int(f)))
+            out.append(np.array(cube.matrix_world.translation, dtype=float))
+        return np.array(out)
+
+    before = played()
+    assert bpy.ops.spline_motion.retime_motion() == {"FINISHED"}
+    after = played()
+    outside = (SUB < 10) | (SUB > 40)
+    assert np.linalg.norm(before[outside] - before[outside][:1], axis=1).max() > 1.0  # it moves out there
+    assert np.linalg.norm(after[outside] - before[outside], axis=1).max() < 1e-5
+    inside = (SUB >= 10) & (SUB <= 40)
+    assert np.linalg.norm(after[inside] - before[inside], axis=1).max() > 0.05  # and was re-timed inside
