@@ -46,13 +46,36 @@ def _refusal(ob) -> SplineMotionError:
         "again (Blender 4.3 and later read such paths)")
 
 
-def _volume_refusal(ob) -> SplineMotionError:
+def _mesh_refusal(ob, what: str, fix: str) -> SplineMotionError:
     return SplineMotionError(
         f"a Hook moves points of the path '{ob.name}', and Blender then recalculates its Automatic, Vector and "
-        "Aligned handles from the moved points; with Bevel Depth, Extrude or a Bevel Object, Blender gives Python "
-        "only the bevelled mesh, not those handles, so the path cannot be read exactly: set Bevel Depth and "
-        "Extrude to 0 and clear the Bevel Object while you bake (Object Data > Geometry), or set the path's "
-        "handles to Free, or apply the Hook modifiers, and bake again")
+        f"Aligned handles from the moved points; {what}, Blender gives Python only the mesh made from the curve, "
+        f"not those handles, so the path cannot be read exactly: {fix}, or set the path's handles to Free, or "
+        "apply the Hook modifiers, and bake again")
+
+
+def _volume_refusal(ob) -> SplineMotionError:
+    return _mesh_refusal(ob, "with Bevel Depth, Extrude or a Bevel Object",
+                         "set Bevel Depth and Extrude to 0 and clear the Bevel Object while you bake (Object Data > "
+                         "Geometry)")
+
+
+def _filled(data) -> bool:
+    """A 2D curve whose Fill Mode makes a face (Blender evaluates it to a mesh only)."""
+    return getattr(data, "dimensions", "3D") == "2D" and getattr(data, "fill_mode", "NONE") != "NONE"
+
+
+def _geometry_refusal(ob) -> SplineMotionError:
+    """Blender 4.3+ evaluated the path to something other than its splines one to one."""
+    data = ob.data
+    if _filled(data):
+        return _mesh_refusal(ob, f"on a 2D curve with Fill Mode {data.fill_mode.title()}",
+                             "set Fill Mode to None while you bake (Object Data > Shape)")
+    return SplineMotionError(
+        f"a Hook moves points of the path '{ob.name}', and Blender then recalculates its Automatic, Vector and "
+        "Aligned handles from the moved points; Blender's evaluated geometry of this path does not hold its "
+        "splines one for one, so the path cannot be read exactly: set the handles of the path to Free (Edit Mode: "
+        "select all, V > Free), or apply the Hook modifiers, and bake again")
 
 
 def read_hooked_path(ob, spline_index: int = 0, join: bool = False, depsgraph=None):
@@ -74,7 +97,7 @@ def read_hooked_path(ob, spline_index: int = 0, join: bool = False, depsgraph=No
     if geo is None and rc._has_volume(ob.data):
         raise _volume_refusal(ob) from None
     if geo is None or len(geo.curves) != count:
-        raise _refusal(ob) from None
+        raise _geometry_refusal(ob) from None
     matrix = np.array(ev.matrix_world, dtype=float)
     index = spline_index % count
     parts, counts = None, []
@@ -100,12 +123,12 @@ def _evaluated_spline(ob, geo, i: int):
         return spl
     first, n = int(geo.curves[i].first_point_index), int(geo.curves[i].points_length)
     if n != len(spl.points):
-        raise _refusal(ob)
+        raise _geometry_refusal(ob)
     arrays = {}
     for name in ("position", "handle_left", "handle_right"):
         attr = geo.attributes.get(name)
         if attr is None:
-            raise _refusal(ob)
+            raise _geometry_refusal(ob)
         buf = np.empty(3 * len(geo.points), np.float32)
         attr.data.foreach_get("vector", buf)
         arrays[name] = buf.reshape(-1, 3)[first:first + n].astype(float)
@@ -126,7 +149,7 @@ def _check_polyline(ev, ob, spl, curve, samples, counts, index, matrix) -> None:
         finally:
             ev.to_mesh_clear()
     except RuntimeError:
-        raise _refusal(ob) from None
+        raise _geometry_refusal(ob) from None
     verts = verts @ matrix[:3, :3].T + matrix[:3, 3]
     start = int(np.sum(counts[:index]))
     ours = curve(samples)

@@ -21,12 +21,13 @@ def keyed_world_positions(scene, ob) -> tuple[np.ndarray, np.ndarray]:
     """Key frames (n,) and world positions (n, 3) of the location keys of ``ob`` (an
     object, or a pose bone: its head, through the armature object, the rest pose and the
     parent chain as Blender evaluates them)."""
-    from .read_keys import keyed_components, location_keys
+    from .read_keys import keyed_components, location_keys, no_keys_advice
 
     if is_bone(ob):
         check_location_bone(ob, "a curve through its keys")
         if not keyed_components(ob.id_data, ob.path_from_id("location"), 3):
-            raise SplineMotionError(f"{label(ob)} has no keys on location; key it first")
+            raise SplineMotionError(f"{label(ob)} has no keys on location; key it first"
+                                    f"{no_keys_advice(ob.id_data, ob.path_from_id('location'))}")
     frames, local = location_keys(ob.id_data, ob)
     frames = np.asarray(frames, dtype=float)
     local = np.asarray(local, dtype=float)

@@ -207,7 +207,7 @@ def _plan(scene, owner, opts):
     are F-curves of its armature), its keyed range, length, speeds and report."""
     from ..core import CatmullRom
     from ..core.arclength import ArcLengthTable
-    from .read_keys import keyed_components, location_keys, needed_components
+    from .read_keys import keyed_components, location_keys, needed_components, no_keys_advice
 
     ob, name = owner.id_data, label(owner)
     check_editable(ob, opts.new_action)
@@ -215,7 +215,7 @@ def _plan(scene, owner, opts):
     if is_bone(owner):
         check_location_bone(owner, "re-timing")
         if not keyed_components(ob, lpath, 3):
-            raise SplineMotionError(f"{name} has no keys on location; key it first")
+            raise SplineMotionError(f"{name} has no keys on location; key it first{no_keys_advice(ob, lpath)}")
     frames, local = location_keys(ob, owner)
     frames = np.asarray(frames, dtype=float)
     local = np.asarray(local, dtype=float)

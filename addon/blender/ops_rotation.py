@@ -34,7 +34,7 @@ from .ops_common import (
     selected_others,
 )
 from .ops_retime import sparse_warning, whole_key_frames
-from .read_keys import COMPONENTS, needed_components
+from .read_keys import COMPONENTS, needed_components, no_keys_advice
 from .write import (
     TRANSFORM_GROUP,
     ChannelKeys,
@@ -266,7 +266,7 @@ def check_target(ob, owner, opts, fcurves: FCurveIndex) -> None:
     _check_keys_kind(ob, owner, path, fpath, _keeps_turns(owner, opts), fcurves)
     if is_bone(owner) and not fcurves.keyed(fpath, size):
         raise SplineMotionError(f"{label(owner)} has no keys on {path} (its Rotation Mode is {mode_name(owner)}); "
-                                "key it first")
+                                f"key it first{no_keys_advice(ob, fpath)}")
 
 
 class KeyedChannel:
@@ -328,7 +328,7 @@ def read_rotation_keys(ob, owner, opts, fcurves: FCurveIndex) -> RotationKeys:
     keyed = fcurves.keyed(fpath, size)
     if not keyed:
         channel_evaluators(ob, fpath, size)  # refuses, with its message (no animation, no keys)
-        raise SplineMotionError(f"{label(owner)} has no keys on {path}; key it first")
+        raise SplineMotionError(f"{label(owner)} has no keys on {path}; key it first{no_keys_advice(ob, fpath)}")
     static = np.array(getattr(owner, path), dtype=float).reshape(-1)
     evaluators = [KeyedChannel.read(fcurves.find(fpath, i)) if i in keyed else StaticChannel(static[i])
                   for i in range(size)]

@@ -451,6 +451,21 @@ def keyed_components(ob, data_path: str, n_components: int | None = None) -> lis
     return [i for i, fc in enumerate(fcs) if fc is not None and len(fc.keyframe_points)]
 
 
+def no_keys_advice(ob, data_path: str) -> str:
+    """What to add to "has no keys on ...; key it first" when the keys are likely
+    elsewhere: in NLA strips (the action pushed down), or on bones of an armature worked
+    on in Object Mode. '' when nothing suggests it."""
+    ad = ob.animation_data
+    if ad is not None and any(len(t.strips) for t in ad.nla_tracks):
+        return (" (or, if the keys are in an NLA strip: select the strip in the NLA Editor and press Tab to edit "
+                "it in tweak mode, then run this again)")
+    if ob.type == "ARMATURE" and not data_path.startswith("pose.bones"):
+        ch = channels(ob)
+        if ch is not None and any(fc.data_path.startswith("pose.bones") for fc in ch):
+            return " (its bones have keys: to work on them, switch to Pose Mode and select the bones)"
+    return ""
+
+
 def channel_evaluators(ob, data_path: str, n_components: int | None = None) -> list:
     """One evaluator per component of ``data_path`` on ``ob``: ``FCurveEvaluator`` for a
     keyed component, ``StaticChannel`` (its current value) for one without keys (keys
@@ -458,10 +473,11 @@ def channel_evaluators(ob, data_path: str, n_components: int | None = None) -> l
     c = _components(ob, data_path, n_components)
     ch = channels(ob)
     if ch is None or len(ch) == 0:
-        raise SplineMotionError(f"'{ob.name}' has no animation; key its {data_path.replace('_', ' ')} first")
+        raise SplineMotionError(f"'{ob.name}' has no animation; key its {data_path.replace('_', ' ')} "
+                                f"first{no_keys_advice(ob, data_path)}")
     have = keyed_components(ob, data_path, c)
     if not have:
-        raise SplineMotionError(f"'{ob.name}' has no keys on {data_path}; key it first")
+        raise SplineMotionError(f"'{ob.name}' has no keys on {data_path}; key it first{no_keys_advice(ob, data_path)}")
     static = _static_values(ob, data_path, c)
     return [FCurveEvaluator(ch.find(data_path, i)) if i in have else StaticChannel(static[i]) for i in range(c)]
 

@@ -364,3 +364,60 @@ def test_retime_keeps_what_linear_extrapolation_plays_beyond_the_keys(scene):
     assert np.linalg.norm(after[outside] - before[outside], axis=1).max() < 1e-5
     inside = (SUB >= 10) & (SUB <= 40)
     assert np.linalg.norm(after[inside] - before[inside], axis=1).max() > 0.05  # and was re-timed inside
+
+
+def test_hooked_filled_2d_path_is_refused_for_its_fill(scene):
+    """A Bezier circle (Automatic handles), Shape 2D with Fill Mode Both, a point hooked
+    to a new Empty that then moves: Blender evaluates it to a filled mesh only. From 4.3
+    the refusal names the fill (not Blender 4.2); with Fill Mode None it bakes."""
+    bpy.ops.curve.primitive_bezier_circle_add()
+    road = bpy.context.active_object
+    road.data.dimensions, road.data.fill_mode = "2D", "BOTH"
+    bpy.ops.object.mode_set(mode="EDIT")
+    bpy.ops.curve.select_all(action="DESELECT")
+    road.data.splines[0].bezier_points[1].select_control_point = True
+    assert bpy.ops.object.hook_add_newob() == {"FINISHED"}
+    bpy.ops.object.mode_set(mode="OBJECT")
+    next(o for o in bpy.data.objects if o.type == "EMPTY").location += Vector((0.3, 0.2, 0.0))
+    cube = _cube((3.0, 0.0, 0.0))
+    state = scene_fingerprint()
+    modern = bpy.app.version >= (4, 3, 0)
+    message = r"on a 2D curve with Fill Mode Both.*set Fill Mode to None" if modern else r"Blender 4\.2 does not"
+    with pytest.raises(RuntimeError, match=message):
+        _bake([cube], road)
+    assert scene_fingerprint() == state
+    if modern:
+        road.data.fill_mode = "NONE"
+        assert _bake([cube], road) == {"FINISHED"}
+
+
+def _push_down(ob):
+    """NLA Editor > Push Down: the action into a new strip, none left active."""
+    ad = ob.animation_data
+    action = ad.action
+    ad.nla_tracks.new().strips.new(action.name, int(action.frame_range[0]), action)
+    ad.action = None
+
+
+def test_keys_pushed_down_to_an_nla_strip_are_pointed_to(scene):
+    arm, _pb = _keyed_bone()
+    _push_down(arm)
+    with pytest.raises(RuntimeError, match=r"no keys on .*NLA strip.*tweak mode"):
+        bpy.ops.spline_motion.smooth_rotation()
+    bpy.ops.object.mode_set(mode="OBJECT")
+    cube = _cube((0.0, 0.0, 0.0))
+    for f, x in ((1, 0.0), (10, 2.0)):
+        cube.location.x = x
+        cube.keyframe_insert("location", frame=f)
+    _push_down(cube)
+    select([], cube)
+    with pytest.raises(RuntimeError, match=r"NLA strip.*tweak mode"):
+        bpy.ops.spline_motion.retime_motion()
+
+
+def test_armature_in_object_mode_with_bone_keys_points_to_pose_mode(scene):
+    arm, _pb = _keyed_bone()
+    bpy.ops.object.mode_set(mode="OBJECT")
+    select([], arm)
+    with pytest.raises(RuntimeError, match=r"no keys on rotation.*switch to Pose Mode and select the bones"):
+        bpy.ops.spline_motion.smooth_rotation()
