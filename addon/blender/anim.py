@@ -130,3 +130,22 @@ def muted(fc) -> str | None:
     if not LAYERED and group is not None and group.mute:
         return f" (its group '{group.name}' is)"
     return None
+
+
+def scene_frame(id_data, frame: float) -> float:
+    """``frame`` of the action ``id_data`` plays, as a scene frame: mapped through the
+    strip in NLA tweak mode (what the user sees in the timeline), else unchanged."""
+    ad = getattr(id_data, "animation_data", None)
+    if ad is not None and ad.use_tweak_mode:
+        return float(ad.nla_tweak_strip_time_to_scene(float(frame)))
+    return float(frame)
+
+
+def frames_text(id_data, *frames: float, sep: str = "..") -> str:
+    """Frames of ``id_data``'s action for a report, in scene frames (``scene_frame``):
+    "11..77", or in NLA tweak mode "11..77 (action frames 1..34)"."""
+    scene = [scene_frame(id_data, f) for f in frames]
+    text = sep.join(f"{f:g}" for f in scene)
+    if any(abs(a - b) > 1e-9 for a, b in zip(scene, frames)):
+        text += f" (action frames {sep.join(f'{f:g}' for f in frames)})"
+    return text

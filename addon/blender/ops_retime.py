@@ -19,7 +19,7 @@ from __future__ import annotations
 import bpy
 import numpy as np
 
-from . import properties
+from . import anim, properties
 from .bones import (
     channel_group,
     check_location_bone,
@@ -157,7 +157,6 @@ def _warning(opts, text: str) -> list[str]:
 
 def _check_stepped(owner) -> None:
     """Refuse the F-Curve path on stepped (Constant) location keys: there is no path between them."""
-    from . import anim
     from .read_keys import CONSTANT
 
     chans = anim.channels(owner.id_data)
@@ -333,7 +332,7 @@ def run_retime(context, scene, objects, opts) -> str:
         keep_linear_extrapolation(ends)
         fps = scene_fps(scene)
         speed = f"{lo * fps:.6g}" if np.isclose(lo, hi, rtol=1e-9) else f"{lo * fps:.6g} to {hi * fps:.6g}"
-        parts.append(f"{label(ob)}: length {length:.6g} over frames {rng[0]:g}..{rng[1]:g} at "
+        parts.append(f"{label(ob)}: length {length:.6g} over frames {anim.frames_text(ob.id_data, *rng)} at "
                      f"{speed} per second, {note}")
     return "Re-timed to constant speed: " + "; ".join(parts)
 

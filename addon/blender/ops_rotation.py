@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 
-from . import properties
+from . import anim, properties
 from .bones import channel_group, in_pose_mode, is_bone, label, selected_bones
 from .errors import SplineMotionError
 from .ops_common import (
@@ -419,7 +419,8 @@ def overshoot_warning(opts, owner, rk: RotationKeys, quats: np.ndarray | None, g
     i = int(np.argmax(np.where(over, np.where(hold, stray, turn - keys), -np.inf)))
     more = f" (and {int(over.sum()) - 1} more segment(s))" if over.sum() > 1 else ""
     how = dict((m[0], m[1]) for m in properties.ROTATION_METHODS)[opts.method]
-    between = f"{label(owner)}: between the keys at frames {rk.frames[i]:g} and {rk.frames[i + 1]:g}"
+    between = (f"{label(owner)}: between the keys at frames "
+               f"{anim.frames_text(owner.id_data, rk.frames[i], rk.frames[i + 1], sep=' and ')}")
     what = (f"{between}, a hold, the smoothed rotation strays {np.degrees(stray[i]):.0f} degrees from the held "
             "orientation" if hold[i] else
             f"{between} the smoothed rotation turns {np.degrees(turn[i]):.0f} degrees, where the keys turn "
@@ -699,7 +700,7 @@ def run_smooth(context, scene, objects, opts) -> str:
     parts = []
     for owner, keys, rng, note in plans:
         channel = keys[0].data_path.rsplit(".", 1)[-1]
-        parts.append(f"{label(owner)} ({channel}, frames {rng[0]:g}..{rng[1]:g}, {note})")
+        parts.append(f"{label(owner)} ({channel}, frames {anim.frames_text(owner.id_data, *rng)}, {note})")
     how = dict((m[0], m[1]) for m in properties.ROTATION_METHODS)[opts.method]
     speed = ", constant angular speed" if opts.constant_angular_speed else ""
     turns = ", shortest turns" if getattr(opts, "shortest_turns", False) else ""

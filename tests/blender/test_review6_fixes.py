@@ -421,3 +421,22 @@ def test_armature_in_object_mode_with_bone_keys_points_to_pose_mode(scene):
     select([], arm)
     with pytest.raises(RuntimeError, match=r"no keys on rotation.*switch to Pose Mode and select the bones"):
         bpy.ops.spline_motion.smooth_rotation()
+
+
+def test_reports_in_tweak_mode_give_scene_frames(scene, capfd):
+    """A bone's action on an NLA strip at frame 11, scale 2, edited in tweak mode: the
+    reports name the frames the user sees (scene frames, through the strip, measured with
+    Blender's own mapping), the action's frames beside them."""
+    arm, pb = _keyed_bone()
+    ad = arm.animation_data
+    strip = ad.nla_tracks.new().strips.new("Pose", 11, ad.action)
+    strip.scale = 2.0
+    strip.select = True
+    ad.action = None
+    ad.use_tweak_mode = True
+    seen = [ad.nla_tweak_strip_time_to_scene(f) for f in (1.0, 30.0)]
+    assert seen == [11.0, 69.0]
+    capfd.readouterr()
+    assert bpy.ops.spline_motion.smooth_rotation() == {"FINISHED"}
+    out = capfd.readouterr().out
+    assert "frames 11..69 (action frames 1..30)" in out, out
