@@ -117,3 +117,35 @@ def sharing_users(id_data) -> list[str]:
             continue
         out.append(other.name)
     return out
+
+
+def muted(fc) -> str | None:
+    """None when Blender plays F-curve ``fc``; else why not, as a clause to follow "is
+    muted": '' when the F-curve itself is muted, " (its group 'G' is)" when its group is
+    and that mutes it (up to 4.3; from 4.4, layered actions, a muted group's channels
+    still play: measured with ``frame_set`` on 4.2, 4.5, 5.0 and 5.3)."""
+    if fc.mute:
+        return ""
+    group = fc.group
+    if not LAYERED and group is not None and group.mute:
+        return f" (its group '{group.name}' is)"
+    return None
+
+
+def scene_frame(id_data, frame: float) -> float:
+    """``frame`` of the action ``id_data`` plays, as a scene frame: mapped through the
+    strip in NLA tweak mode (what the user sees in the timeline), else unchanged."""
+    ad = getattr(id_data, "animation_data", None)
+    if ad is not None and ad.use_tweak_mode:
+        return float(ad.nla_tweak_strip_time_to_scene(float(frame)))
+    return float(frame)
+
+
+def frames_text(id_data, *frames: float, sep: str = "..") -> str:
+    """Frames of ``id_data``'s action for a report, in scene frames (``scene_frame``):
+    "11..77", or in NLA tweak mode "11..77 (action frames 1..34)"."""
+    scene = [scene_frame(id_data, f) for f in frames]
+    text = sep.join(f"{f:g}" for f in scene)
+    if any(abs(a - b) > 1e-9 for a, b in zip(scene, frames)):
+        text += f" (action frames {sep.join(f'{f:g}' for f in frames)})"
+    return text

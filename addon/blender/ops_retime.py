@@ -19,7 +19,7 @@ from __future__ import annotations
 import bpy
 import numpy as np
 
-from . import properties
+from . import anim, properties
 from .bones import (
     channel_group,
     check_location_bone,
@@ -42,7 +42,14 @@ from .ops_common import (
     selected_others,
 )
 from .ops_curve import _distinct
-from .write import TRANSFORM_GROUP, ChannelKeys, validate, write_channels
+from .write import (
+    TRANSFORM_GROUP,
+    ChannelKeys,
+    keep_linear_extrapolation,
+    linear_extrapolation_ends,
+    validate,
+    write_channels,
+)
 
 ARC_TOL = 1e-10
 # F-curves evaluate in float32 (as Blender does): a tighter tolerance only chases rounding noise.
@@ -150,7 +157,6 @@ def _warning(opts, text: str) -> list[str]:
 
 def _check_stepped(owner) -> None:
     """Refuse the F-Curve path on stepped (Constant) location keys: there is no path between them."""
-    from . import anim
     from .read_keys import CONSTANT
 
     chans = anim.channels(owner.id_data)
@@ -200,7 +206,7 @@ def _plan(scene, owner, opts):
     are F-curves of its armature), its keyed range, length, speeds and report."""
     from ..core import CatmullRom
     from ..core.arclength import ArcLengthTable
-    from .read_keys import keyed_components, location_keys, needed_components
+    from .read_keys import keyed_components, location_keys, needed_components, no_keys_advice
 
     ob, name = owner.id_data, label(owner)
     check_editable(ob, opts.new_action)
@@ -208,7 +214,7 @@ def _plan(scene, owner, opts):
     if is_bone(owner):
         check_location_bone(owner, "re-timing")
         if not keyed_components(ob, lpath, 3):
-            raise SplineMotionError(f"{name} has no keys on location; key it first")
+            raise SplineMotionError(f"{name} has no keys on location; key it first{no_keys_advice(ob, lpath)}")
     frames, local = location_keys(ob, owner)
     frames = np.asarray(frames, dtype=float)
     local = np.asarray(local, dtype=float)
@@ -321,10 +327,12 @@ def run_retime(context, scene, objects, opts) -> str:
         validate(ob.id_data, keys, rng)
     parts = []
     for ob, keys, rng, length, (lo, hi), note in plans:
+        ends = linear_extrapolation_ends(ob.id_data, keys)
         write_channels(ob.id_data, keys, frame_range=rng, new_action=opts.new_action)
+        keep_linear_extrapolation(ends)
         fps = scene_fps(scene)
         speed = f"{lo * fps:.6g}" if np.isclose(lo, hi, rtol=1e-9) else f"{lo * fps:.6g} to {hi * fps:.6g}"
-        parts.append(f"{label(ob)}: length {length:.6g} over frames {rng[0]:g}..{rng[1]:g} at "
+        parts.append(f"{label(ob)}: length {length:.6g} over frames {anim.frames_text(ob.id_data, *rng)} at "
                      f"{speed} per second, {note}")
     return "Re-timed to constant speed: " + "; ".join(parts)
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 
-from . import properties
+from . import anim, properties
 from .bones import channel_group, in_pose_mode, is_bone, label, selected_bones
 from .errors import SplineMotionError
 from .ops_common import (
@@ -29,12 +29,20 @@ from .ops_common import (
     check_editable,
     check_frame_span,
     fit_sparse,
+    progress,
     rotation_channel_values,
     selected_others,
 )
 from .ops_retime import sparse_warning, whole_key_frames
-from .read_keys import COMPONENTS, needed_components
-from .write import TRANSFORM_GROUP, ChannelKeys, validate, write_channels
+from .read_keys import COMPONENTS, needed_components, no_keys_advice
+from .write import (
+    TRANSFORM_GROUP,
+    ChannelKeys,
+    keep_linear_extrapolation,
+    linear_extrapolation_ends,
+    validate,
+    write_channels,
+)
 
 FD_STEP = 1e-3  # frames: central differences of Euler / axis-angle slopes for sparse keys
 
@@ -258,7 +266,7 @@ def check_target(ob, owner, opts, fcurves: FCurveIndex) -> None:
     _check_keys_kind(ob, owner, path, fpath, _keeps_turns(owner, opts), fcurves)
     if is_bone(owner) and not fcurves.keyed(fpath, size):
         raise SplineMotionError(f"{label(owner)} has no keys on {path} (its Rotation Mode is {mode_name(owner)}); "
-                                "key it first")
+                                f"key it first{no_keys_advice(ob, fpath)}")
 
 
 class KeyedChannel:
@@ -320,7 +328,7 @@ def read_rotation_keys(ob, owner, opts, fcurves: FCurveIndex) -> RotationKeys:
     keyed = fcurves.keyed(fpath, size)
     if not keyed:
         channel_evaluators(ob, fpath, size)  # refuses, with its message (no animation, no keys)
-        raise SplineMotionError(f"{label(owner)} has no keys on {path}; key it first")
+        raise SplineMotionError(f"{label(owner)} has no keys on {path}; key it first{no_keys_advice(ob, fpath)}")
     static = np.array(getattr(owner, path), dtype=float).reshape(-1)
     evaluators = [KeyedChannel.read(fcurves.find(fpath, i)) if i in keyed else StaticChannel(static[i])
                   for i in range(size)]
@@ -411,7 +419,8 @@ def overshoot_warning(opts, owner, rk: RotationKeys, quats: np.ndarray | None, g
     i = int(np.argmax(np.where(over, np.where(hold, stray, turn - keys), -np.inf)))
     more = f" (and {int(over.sum()) - 1} more segment(s))" if over.sum() > 1 else ""
     how = dict((m[0], m[1]) for m in properties.ROTATION_METHODS)[opts.method]
-    between = f"{label(owner)}: between the keys at frames {rk.frames[i]:g} and {rk.frames[i + 1]:g}"
+    between = (f"{label(owner)}: between the keys at frames "
+               f"{anim.frames_text(owner.id_data, rk.frames[i], rk.frames[i + 1], sep=' and ')}")
     what = (f"{between}, a hold, the smoothed rotation strays {np.degrees(stray[i]):.0f} degrees from the held "
             "orientation" if hold[i] else
             f"{between} the smoothed rotation turns {np.degrees(turn[i]):.0f} degrees, where the keys turn "
@@ -634,10 +643,12 @@ def _compute_stack(opts, targets: list) -> list:
     return out
 
 
-def plan_all(objects, opts) -> list:
+def plan_all(objects, opts, context=None) -> list:
     """[(owner, keys, frame range, note)] for every target in ``objects`` (objects or pose
     bones), the F-curves of each ID indexed once for all its bones; every target is checked
-    and read before any is computed, and bones keyed alike are computed together."""
+    and read before any is computed, and bones keyed alike are computed together. With
+    ``context``, a progress indicator when the frames smoothed, summed over the targets,
+    exceed the preferences' Progress Above."""
     indexes: dict = {}
     targets = []
     for owner in objects:
@@ -647,19 +658,31 @@ def plan_all(objects, opts) -> list:
             fcurves = indexes[ob.as_pointer()] = FCurveIndex(ob)
         check_target(ob, owner, opts, fcurves)
         targets.append((ob, owner, read_rotation_keys(ob, owner, opts, fcurves), fcurves))
-    return compute_all(opts, targets)
+    if context is None:
+        return compute_all(opts, targets)
+    frames = int(sum(rk.span[1] - rk.span[0] + 1 for _ob, _owner, rk, _fc in targets))
+    with progress(context, frames) as update:
+        return compute_all(opts, targets, update)
 
 
-def compute_all(opts, targets: list) -> list:
+def compute_all(opts, targets: list, report_progress=None) -> list:
     """[(owner, keys, frame range, note)] for targets [(ob, owner, rk, fcurves)] (checked and
-    read): groups of bones keyed alike in one pass (``_stacks``), the others one by one."""
+    read): groups of bones keyed alike in one pass (``_stacks``), the others one by one;
+    ``report_progress(fraction)`` after each group and each target computed alone."""
     plans: list = [None] * len(targets)
+    done = 0
     for group in _stacks(opts, targets):
         for i, plan in zip(group, _compute_stack(opts, [targets[i] for i in group])):
             plans[i] = (targets[i][1], *plan)
+        done += len(group)
+        if report_progress is not None:
+            report_progress(done / len(targets))
     for i, (ob, owner, rk, fcurves) in enumerate(targets):
         if plans[i] is None:
             plans[i] = (owner, *compute_keys(ob, owner, opts, rk, fcurves))
+            done += 1
+            if report_progress is not None:
+                report_progress(done / len(targets))
     return plans
 
 
@@ -670,12 +693,14 @@ def run_smooth(context, scene, objects, opts) -> str:
     if not objects:
         raise SplineMotionError("select the objects (or, in Pose Mode, the bones) whose rotation keys should be "
                                 "smoothed")
-    plans = plan_all(objects, opts)
+    plans = plan_all(objects, opts, context)
+    ends = [e for owner, keys, _rng, _note in plans for e in linear_extrapolation_ends(owner.id_data, keys)]
     write_planned(plans, opts.new_action)
+    keep_linear_extrapolation(ends)
     parts = []
     for owner, keys, rng, note in plans:
         channel = keys[0].data_path.rsplit(".", 1)[-1]
-        parts.append(f"{label(owner)} ({channel}, frames {rng[0]:g}..{rng[1]:g}, {note})")
+        parts.append(f"{label(owner)} ({channel}, frames {anim.frames_text(owner.id_data, *rng)}, {note})")
     how = dict((m[0], m[1]) for m in properties.ROTATION_METHODS)[opts.method]
     speed = ", constant angular speed" if opts.constant_angular_speed else ""
     turns = ", shortest turns" if getattr(opts, "shortest_turns", False) else ""
