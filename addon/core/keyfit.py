@@ -186,18 +186,58 @@ quaternion_angle_error = SampleError(
 def _euler_quaternions_cm(e: np.ndarray, order: str) -> np.ndarray:
     """Unit quaternions (4, ...) of channel-major Euler angles (3, ...) (radians, x y z
     rows) in Blender ``order`` (first letter applied first): q = q_k q_j q_i in closed form."""
+    half = 0.5 * e
+    return _euler_compose(np.cos(half), np.sin(half), order)
+
+
+def _euler_compose(c: np.ndarray, s: np.ndarray, order: str) -> np.ndarray:
+    """The quaternions (4, ...) of Euler angles given by the cosines and sines (3, ...)
+    of their halves (x y z rows), Blender ``order``: q = q_k q_j q_i."""
     i, j, k = ("XYZ".index(a) for a in order)
     par = 1.0 if order in ("XYZ", "YZX", "ZXY") else -1.0  # e_i x e_j = par e_k
-    half = 0.5 * e
-    c, s = np.cos(half), np.sin(half)
     ci, cj, ck, si, sj, sk = c[i], c[j], c[k], s[i], s[j], s[k]
     pw, p_i, pj, pk = cj * ci, cj * si, sj * ci, -par * (sj * si)  # q_j q_i
-    q = np.empty((4,) + e.shape[1:])
+    q = np.empty((4,) + c.shape[1:])
     q[0] = ck * pw - sk * pk
     q[1 + i] = ck * p_i - par * (sk * pj)
     q[1 + j] = ck * pj + par * (sk * p_i)
     q[1 + k] = ck * pk + sk * pw
     return q
+
+
+_SMALL_HALF = 1e-3  # |x| up to which the short Taylor series below give cos x and sin x to rounding
+
+
+def _near_quaternions_cm(f: np.ndarray, r: np.ndarray, order: str) -> np.ndarray:
+    """``_euler_quaternions_cm(f)`` from an Euler reference ``r`` (13, n): the exact
+    angles e (rows 4:7) and the cosines and sines of their halves (rows 7:10, 10:13).
+    Where f is near e, cos and sin of f / 2 come by the angle-addition formulas from
+    those of e / 2 and of d = (f - e) / 2, whose series (to d^5 and d^6) are exact to
+    rounding for |d| <= _SMALL_HALF; elsewhere they are computed directly."""
+    d = f - r[4:7]
+    d *= 0.5
+    d2 = d * d
+    sd = d2 * (-1.0 / 20.0)
+    sd += 1.0
+    sd *= d2 * (-1.0 / 6.0)
+    sd += 1.0
+    sd *= d  # sin d = d (1 - d^2/6 (1 - d^2/20))
+    cd = d2 * (-1.0 / 30.0)
+    cd += 1.0
+    cd *= d2 * (-1.0 / 12.0)
+    cd += 1.0
+    cd *= d2 * -0.5
+    cd += 1.0  # cos d = 1 - d^2/2 (1 - d^2/12 (1 - d^2/30))
+    ce, se = r[7:10], r[10:13]
+    c = ce * cd
+    c -= se * sd
+    s = se * cd
+    s += ce * sd
+    far = np.flatnonzero(~(np.abs(d) <= _SMALL_HALF).all(axis=0))
+    if far.size:
+        half = 0.5 * f[:, far]
+        c[:, far], s[:, far] = np.cos(half), np.sin(half)
+    return _euler_compose(c, s, order)
 
 
 def euler_angle_error(order: str = "XYZ") -> SampleError:
@@ -207,10 +247,15 @@ def euler_angle_error(order: str = "XYZ") -> SampleError:
         raise ValueError(f"order must be one of {EULER_ORDERS} (Blender's Euler rotation modes), got {order!r}")
 
     def reference(e: np.ndarray) -> np.ndarray:
-        return _euler_quaternions_cm(e, order)
+        # the quaternions of e, then e and the cosines and sines of its halves (for fitted angles near e)
+        half = 0.5 * e
+        c, s = np.cos(half), np.sin(half)
+        return np.concatenate([_euler_compose(c, s, order), e, c, s])
 
     def against(f: np.ndarray, r: np.ndarray) -> np.ndarray:
-        return _quaternion_angle_cm(_euler_quaternions_cm(f, order), r)
+        if f.ndim != 2:
+            return _quaternion_angle_cm(_euler_quaternions_cm(f, order), r[:4])
+        return _quaternion_angle_cm(_near_quaternions_cm(f, r, order), r[:4])
 
     return SampleError(f"euler_angle_error_{order}", reference, against, euler_angle_error.__doc__,
                        _euler_linear_error(order))
@@ -796,11 +841,12 @@ def fit_keys(
             raise ValueError(f"left_slope_fn gives {left.shape[1]} channels but value_fn gives {slopes.shape[1]}")
         slopes_left[fixed] = left
     error = _as_sample_error(error_fn)
-    ref = np.asarray(error.reference(np.ascontiguousarray(exact.T)), dtype=float)
+    exact_cm = np.ascontiguousarray(exact.T)
+    ref = np.asarray(error.reference(exact_cm), dtype=float)
     if ref.ndim != 2 or ref.shape[1] != grid.size:
         raise ValueError(f"error_fn's reference must be (k, {grid.size}) for the check grid; got {ref.shape}")
     if margin is None:
-        room = _float32_room(exact, error, ref) if float32 else np.zeros(grid.size)
+        room = _float32_room(exact_cm, error, ref) if float32 else np.zeros(grid.size)
     else:
         room = np.full(grid.size, float(margin))
     worst_room = float(room.max())
@@ -833,13 +879,18 @@ def fit_keys(
 def _float32_room(exact: np.ndarray, error: SampleError, ref: np.ndarray) -> np.ndarray:
     """Per check sample (N,), what Blender's float32 arithmetic may add to the error of
     float32 keys: the error ``error`` gives for a change of _BLENDER_ULPS float32 steps
-    of the sample's largest value in every channel (two sign patterns); ``ref`` is the
-    error's reference of ``exact`` (N, c)."""
-    step = _BLENDER_ULPS * float(np.finfo(np.float32).eps) * np.abs(exact).max(axis=1, keepdims=True)
-    c = exact.shape[1]
-    room = np.zeros(exact.shape[0])
+    of the sample's largest value in every channel (two sign patterns); ``exact`` is the
+    exact motion channel-major (c, N), ``ref`` the error's reference of it."""
+    size = np.abs(exact[0])
+    for row in exact[1:]:
+        np.maximum(size, np.abs(row), out=size)
+    step = size
+    step *= _BLENDER_ULPS * float(np.finfo(np.float32).eps)
+    c = exact.shape[0]
+    room = np.zeros(exact.shape[1])
     for pattern in (np.ones(c), (-1.0) ** np.arange(c)):
-        err = np.asarray(error.against(np.ascontiguousarray((exact + step * pattern).T), ref), dtype=float)
+        moved = exact + pattern[:, None] * step
+        err = np.asarray(error.against(moved, ref), dtype=float)
         if err.shape != room.shape:
             raise ValueError(f"error_fn must return one error per sample, shape {room.shape}; got {err.shape}")
         room = np.maximum(room, np.where(np.isfinite(err), err, np.inf))
