@@ -148,8 +148,17 @@ def _sparse_keys(target, motion: PathMotion, opts) -> tuple[list[ChannelKeys], l
     keys, notes = [], []
     scale = target.time_scale  # action frames per scene frame
 
+    last = {}  # the path parameters at the frames asked last (the check grid: location, then rotation)
+
+    def parameters(t):
+        t = np.asarray(t, dtype=float)
+        seen = last.get("frames")
+        if seen is None or seen.shape != t.shape or not np.array_equal(seen, t):
+            last["frames"], last["t"] = t.copy(), motion.parameters(t)
+        return last["t"]
+
     def loc_values(t):
-        return target.location(motion.position(t))
+        return target.location(motion.curve(parameters(t)))
 
     def loc_slopes(t):
         return np.linalg.solve(lin, motion.velocity(t).T).T
@@ -172,7 +181,7 @@ def _sparse_keys(target, motion: PathMotion, opts) -> tuple[list[ChannelKeys], l
             t = np.asarray(t, dtype=float)
             # continuity along the sorted samples, seeded by the F-curve value at the start
             grid = np.unique(np.concatenate([[f0], t]))
-            _path, vals = target.rotation_values(target.channel_quaternions(motion.orientation(grid)))
+            _path, vals = target.rotation_values(target.channel_quaternions(motion.orientation(grid, parameters(grid))))
             return vals[np.searchsorted(grid, t)]
 
         def rot_slopes(t):
