@@ -587,9 +587,13 @@ def _sweep(prob: _Problem, keys: np.ndarray, tol: float, min_spacing: float, bou
     ``bounds`` are increasing positions in ``keys`` (first 0, last keys.size - 1)
     that cut it into blocks; the keys at the bounds stay. Each block flagged in
     ``redo`` gets new inner keys: from its start, the next key is the furthest
-    candidate whose segment is within tol (``_reach``); other blocks keep theirs.
-    That is the fewest keys for the block when a segment within tol stays within tol
-    when shortened."""
+    candidate whose segment is within tol; other blocks keep theirs. That is the
+    fewest keys for the block when a segment within tol stays within tol when
+    shortened.
+
+    The search for each next key (``_probes``: rounds of trial ends, all blocks at
+    once) runs per block: a block whose key is found starts the search for its next
+    one in the next round, without waiting for the others."""
     cand_t = prob.cand_t
     eps = 1e-9 * max(1.0, float(np.abs(cand_t).max()))
     start, end = keys[bounds[:-1]], keys[bounds[1:]]
@@ -598,69 +602,49 @@ def _sweep(prob: _Problem, keys: np.ndarray, tol: float, min_spacing: float, bou
     block = int(np.diff(bounds)[redo].max(initial=1))
     owner = np.clip(np.searchsorted(start, keys, side="right") - 1, 0, start.size - 1)
     kept = keys[~redo[owner]]
-    pos = start.copy()
     found = [start, kept, keys[-1:]]
-    active = np.flatnonzero(redo & (pos < end))
-    for _ in range(4 * block + 8):
+    # the search state per block: its start a, the bracket lo (within tol, or the shortest step) < hi
+    # (beyond tol, or past the block end) with the errors measured there (NaN: not), its round
+    a = start.copy()
+    lo, hi = np.zeros_like(a), np.zeros_like(a)
+    step_min = np.zeros_like(a)
+    e_lo, e_hi = np.full(a.size, np.nan), np.full(a.size, np.nan)
+    rnd = np.zeros(a.size, np.int64)
+    count = np.zeros(a.size, np.int64)  # keys placed per block
+    last = np.searchsorted(cand_t, cand_t[end] - min_spacing + eps, side="right") - 1  # the last key before the end
+
+    def begin(blocks: np.ndarray) -> None:
+        step_min[blocks] = np.minimum(
+            np.searchsorted(cand_t, cand_t[a[blocks]] + min_spacing - eps, side="left"), end[blocks])
+        lo[blocks], hi[blocks] = step_min[blocks], end[blocks] + 1
+        e_lo[blocks] = e_hi[blocks] = np.nan
+        rnd[blocks] = 0
+
+    active = np.flatnonzero(redo & (a < end))
+    begin(active)
+    limit = 4 * block + 8  # keys per block at most (then the old keys stay there)
+    for _ in range(limit * _MAX_ROUNDS):
         if active.size == 0:
             break
-        a, b_end = pos[active], end[active]
-        step_min = np.minimum(np.searchsorted(cand_t, cand_t[a] + min_spacing - eps, side="left"), b_end)
-        lo = _reach(prob, a, step_min, b_end, guess[active], tol)
-        # a key closer than min_spacing before the block end is not allowed: step back
-        last = np.searchsorted(cand_t, cand_t[b_end] - min_spacing + eps, side="right") - 1
-        nxt = np.where(lo >= b_end, b_end, np.minimum(lo, last))
-        nxt = np.where(nxt < step_min, b_end, nxt)
-        guess[active] = np.maximum(lo - a, 1)
-        pos[active] = nxt
-        found.append(nxt)
-        active = active[nxt < b_end]
-    if active.size:  # not converged (error far from monotone in the spacing): keep the old keys there
-        unfinished = np.zeros(start.size, bool)
-        unfinished[active] = True
-        found.append(keys[unfinished[owner] & (keys > pos[owner])])
-    return np.unique(np.concatenate(found))
-
-
-def _reach(prob: _Problem, a: np.ndarray, lo: np.ndarray, b_end: np.ndarray, guess: np.ndarray,
-           tol: float) -> np.ndarray:
-    """For starts ``a`` (m,) (candidate indices), the furthest b in (lo, b_end] with
-    E(a, b) <= tol, or ``lo`` (the shortest step allowed) when there is none.
-
-    Rounds of segment ends per start, all starts at once: the first spread around
-    ``guess`` (a predicted reach, in candidate indices), the next around where the
-    measured errors put tol (E grows about as the 4th power of the spacing), every
-    untested end once the bracket holds few. Exact when E grows with b; otherwise
-    some b with E(a, b) <= tol < E(a, b + 1)."""
-    lo = lo.copy()
-    hi = b_end + 1  # beyond tol (b_end + 1: past the block end)
-    e_lo = np.full(a.size, np.nan)  # measured errors at lo and hi (NaN: not measured)
-    e_hi = np.full(a.size, np.nan)
-    first = np.exp(np.linspace(-_SPREAD, _SPREAD, _PROBES_FIRST))
-    later = np.linspace(-1.0, 1.0, _PROBES)
-    big = np.iinfo(np.int64).max
-    for r in range(_MAX_ROUNDS):
-        g = np.flatnonzero(hi - lo > 1)
-        if g.size == 0:
-            break
+        # blocks whose bracket is closed (or whose search ran out of rounds) place their key
+        done = active[(hi[active] - lo[active] <= 1) | (rnd[active] >= _MAX_ROUNDS)]
+        if done.size:
+            r, b_end = lo[done], end[done]
+            # a key closer than min_spacing before the block end is not allowed: step back
+            nxt = np.where(r >= b_end, b_end, np.minimum(r, last[done]))
+            nxt = np.where(nxt < step_min[done], b_end, nxt)
+            guess[done] = np.maximum(r - a[done], 1)
+            a[done] = nxt
+            found.append(nxt)
+            count[done] += 1
+            going = done[(nxt < b_end) & (count[done] < limit)]
+            begin(going)
+            active = np.flatnonzero(redo & (a < end) & (count < limit))
+            if active.size == 0:
+                break
+        g = active
         ag, lg, hg = a[g], lo[g], hi[g]
-        k = _PROBES_FIRST if r == 0 else _PROBES
-        if r == 0:
-            probes = np.rint(ag[:, None] + np.maximum(guess[g], 1.0)[:, None] * first)
-        elif r < _ROUNDS_BEFORE_SPLIT:
-            target = _predicted_reach(lg - ag, hg - ag, e_lo[g], e_hi[g], tol)
-            # bracketed: spread over a part of it (the log-linear guess is close); else as wide as at first
-            width = np.log(np.maximum(hg - ag, 1) / np.maximum(lg - ag, 1))
-            spread = np.where(np.isfinite(e_lo[g]) & np.isfinite(e_hi[g]), np.minimum(_SPREAD, 0.25 * width), _SPREAD)
-            probes = np.rint(ag[:, None] + target[:, None] * np.exp(later * spread[:, None]))
-        else:  # guaranteed progress: split the bracket evenly
-            probes = lg[:, None] + ((hg - lg)[:, None] * np.arange(1, k + 1)) // (k + 1)
-        probes = probes.astype(np.int64)
-        few = hg - lg - 1 <= k
-        probes[few] = lg[few, None] + np.arange(1, k + 1)
-        probes = np.sort(np.clip(probes, (lg + 1)[:, None], (hg - 1)[:, None]), axis=1)
-        valid = np.ones(probes.shape, bool)
-        valid[:, 1:] = probes[:, 1:] != probes[:, :-1]
+        probes, valid = _probes(rnd[g], ag, lg, hg, e_lo[g], e_hi[g], guess[g], tol)
         rows, cols = np.nonzero(valid)
         err = np.full(probes.shape, np.nan)
         err[rows, cols] = prob.segment_errors(ag[rows], probes[rows, cols])
@@ -671,13 +655,70 @@ def _reach(prob: _Problem, a: np.ndarray, lo: np.ndarray, b_end: np.ndarray, gue
         up = best > lg
         e_lo[g[up]] = err[up, col[up]]
         lo[g[up]] = best[up]
-        bad = np.where((err > tol) & (probes > lo[g][:, None]), probes, big)
+        bad = np.where((err > tol) & (probes > lo[g][:, None]), probes, _BIG)
         col = np.argmin(bad, axis=1)
         first_bad = bad[np.arange(g.size), col]
         down = first_bad < hg
         e_hi[g[down]] = err[down, col[down]]
         hi[g[down]] = first_bad[down]
-    return lo
+        rnd[g] += 1
+    unfinished = np.zeros(start.size, bool)
+    unfinished[redo & (a < end)] = True
+    if unfinished.any():  # not converged (error far from monotone in the spacing): keep the old keys there
+        found.append(keys[unfinished[owner] & (keys > a[owner])])
+    return np.unique(np.concatenate(found))
+
+
+_BIG = np.iinfo(np.int64).max
+
+
+def _probes(rnd: np.ndarray, a: np.ndarray, lo: np.ndarray, hi: np.ndarray, e_lo: np.ndarray, e_hi: np.ndarray,
+            guess: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """Trial segment ends (m, k) for starts ``a`` in their brackets (lo, hi), sorted,
+    and which of them are new (not repeated in their row).
+
+    A start's first round spreads _PROBES_FIRST ends around ``guess`` (its predicted
+    reach, in candidate indices); the next ones _PROBES around where the errors measured
+    at lo and hi put tol (E grows about as the 4th power of the spacing); after
+    _ROUNDS_BEFORE_SPLIT rounds the bracket is split evenly; every untested end once
+    the bracket holds few. Exact when E grows with b; otherwise some b with
+    E(a, b) <= tol < E(a, b + 1)."""
+    k = _PROBES_FIRST
+    probes = np.zeros((a.size, k), np.int64)
+    first = rnd == 0
+    if first.any():
+        probes[first] = np.rint(a[first, None] + np.maximum(guess[first], 1.0)[:, None] * _FIRST_SPREAD)
+    pred = ~first & (rnd < _ROUNDS_BEFORE_SPLIT)
+    if pred.any():
+        la, ha, el, eh = lo[pred] - a[pred], hi[pred] - a[pred], e_lo[pred], e_hi[pred]
+        target = _predicted_reach(la, ha, el, eh, tol)
+        # bracketed: spread over a part of it (the log-linear guess is close); else as wide as at first
+        width = np.log(np.maximum(ha, 1) / np.maximum(la, 1))
+        spread = np.where(np.isfinite(el) & np.isfinite(eh), np.minimum(_SPREAD, 0.25 * width), _SPREAD)
+        p = np.rint(a[pred, None] + target[:, None] * np.exp(_LATER_SPREAD * spread[:, None]))
+        probes[pred, :_PROBES] = p
+        probes[pred, _PROBES:] = p[:, -1:]
+    split = ~first & ~pred
+    if split.any():
+        lg, hg = lo[split], hi[split]
+        p = lg[:, None] + ((hg - lg)[:, None] * np.arange(1, _PROBES + 1)) // (_PROBES + 1)
+        probes[split, :_PROBES] = p
+        probes[split, _PROBES:] = p[:, -1:]
+    # every untested end once the bracket holds few
+    per = np.where(first, _PROBES_FIRST, _PROBES)
+    few = hi - lo - 1 <= per
+    if few.any():
+        fill = lo[few, None] + np.arange(1, k + 1)
+        fill[:, _PROBES:] = np.where(first[few, None], fill[:, _PROBES:], fill[:, _PROBES - 1:_PROBES])
+        probes[few] = fill
+    probes = np.sort(np.clip(probes, (lo + 1)[:, None], (hi - 1)[:, None]), axis=1)
+    valid = np.ones(probes.shape, bool)
+    valid[:, 1:] = probes[:, 1:] != probes[:, :-1]
+    return probes, valid
+
+
+_FIRST_SPREAD = np.exp(np.linspace(-_SPREAD, _SPREAD, _PROBES_FIRST))
+_LATER_SPREAD = np.linspace(-1.0, 1.0, _PROBES)
 
 
 def _predicted_reach(len_lo: np.ndarray, len_hi: np.ndarray, e_lo: np.ndarray, e_hi: np.ndarray,
