@@ -425,7 +425,7 @@ class _Problem:
     def __init__(self, grid, ref, cand_grid, cand_v, slopes, slopes_left, error: SampleError, float32: bool,
                  room: np.ndarray):
         self.grid = grid  # (N,) frames
-        self.ref = ref  # (k, N) the error's reference of the exact motion
+        self.ref = np.ascontiguousarray(ref)  # (k, N) the error's reference of the exact motion (rows contiguous)
         self.cand_grid = cand_grid  # grid index of each candidate key time
         self.cand_t = grid[cand_grid]
         self.cand_v = cand_v  # (nC, c) exact values at the candidates
@@ -436,6 +436,13 @@ class _Problem:
         self.room = room  # (N,) error allowance added to each sample's error (float32 arithmetic)
         if float32:  # keys as an F-curve stores them
             self.cand_v32, self.cand_t32 = _f32(cand_v), _f32(self.cand_t)
+        # what a segment needs of its start and of its end key, channel-major (one gather each):
+        # time, its float32, the value, its float32, the slope (outgoing at the start, incoming at the end)
+        t32 = self.cand_t32 if float32 else self.cand_t
+        v32 = self.cand_v32 if float32 else cand_v
+        self._at_start = np.ascontiguousarray(np.vstack([self.cand_t, t32, cand_v.T, v32.T, slopes.T]))
+        self._at_end = self._at_start if slopes_left is slopes else np.ascontiguousarray(
+            np.vstack([self.cand_t, t32, cand_v.T, v32.T, slopes_left.T]))
 
     def subset(self, keep: np.ndarray, error: SampleError | None = None, ref: np.ndarray | None = None) -> _Problem:
         """The same problem checked at the grid samples ``keep`` (a mask that holds every
@@ -456,7 +463,8 @@ class _Problem:
         err = np.asarray(self.error.against(fitted, np.take(self.ref, idx, axis=1)), dtype=float)
         if err.shape != idx.shape:
             raise ValueError(f"error_fn must return one error per sample, shape {idx.shape}; got {err.shape}")
-        err[~np.isfinite(err)] = np.inf
+        if not np.isfinite(err).all():
+            err[~np.isfinite(err)] = np.inf
         return err, starts, idx
 
     def segment_errors(self, ia: np.ndarray, ib: np.ndarray, room: bool = True) -> np.ndarray:
@@ -486,40 +494,47 @@ class _Problem:
         With ``float32``, key and handle coordinates are rounded to float32 first, as an
         F-curve stores them, and the curve is evaluated exactly from the rounded ones
         (x(u) = t is solved to second order in the rounding)."""
-        ta, tb = self.cand_t[ia], self.cand_t[ib]
+        c = self.cand_v.shape[1]
+        at_a, at_b = np.take(self._at_start, ia, axis=1), np.take(self._at_end, ib, axis=1)
+        ta, tb = at_a[0], at_b[0]
         h3 = (tb - ta) / 3.0
-        c0, c3 = self.cand_v[ia], self.cand_v[ib]
-        c1 = c0 + self.cand_s[ia] * h3[:, None]
-        c2 = c3 - self.cand_sl[ib] * h3[:, None]
-        t = self.grid[idx]
+        c1 = at_a[2:2 + c] + at_a[2 + 2 * c:] * h3
+        c2 = at_b[2:2 + c] - at_b[2 + 2 * c:] * h3
+        per = np.empty((4 + 4 * c, ia.size))  # per segment: x0, span, d1, d2, then the monomial coefficients
         if self.float32:
-            c0, c1, c2, c3 = self.cand_v32[ia], _f32(c1), _f32(c2), self.cand_v32[ib]
-            x0, x3 = self.cand_t32[ia], self.cand_t32[ib]
+            c0, c1, c2, c3 = at_a[2 + c:2 + 2 * c], _f32(c1), _f32(c2), at_b[2 + c:2 + 2 * c]
+            x0, x3 = at_a[1], at_b[1]
             span = x3 - x0
-            d1 = (_f32(ta + h3) - x0 - span / 3.0) / span  # handle offsets from 1/3 spacing, relative
-            d2 = (_f32(tb - h3) - x3 + span / 3.0) / span
-            per = np.repeat(np.stack([x0, span, d1, d2]), counts, axis=1)
-            u = t - per[0]
-            u /= per[1]
+            per[0], per[1] = x0, span
+            per[2] = (_f32(ta + h3) - x0 - span / 3.0) / span  # handle offsets from 1/3 spacing, relative
+            per[3] = (_f32(tb - h3) - x3 + span / 3.0) / span
+        else:
+            c0, c3 = at_a[2:2 + c], at_b[2:2 + c]
+            per[0], per[1] = ta, tb - ta
+        # monomial coefficients in u per segment (channel-major), then Horner per sample
+        coef = per[4:].reshape(4, c, ia.size)
+        coef[0] = c3 - c0 + 3.0 * (c1 - c2)
+        coef[1] = 3.0 * (c0 - 2.0 * c1 + c2)
+        coef[2] = 3.0 * (c1 - c0)
+        coef[3] = c0
+        rep = np.repeat(per if self.float32 else np.delete(per, [2, 3], axis=0), counts, axis=1)
+        u = np.take(self.grid, idx)
+        u -= rep[0]
+        u /= rep[1]
+        if self.float32:
             v = 1.0 - u
-            w = v * per[2]
-            w += u * per[3]
+            w = v * rep[2]
+            w += u * rep[3]
             w *= v
             w *= u
             w *= 3.0
             u -= w
-        else:
-            per = np.repeat(np.stack([ta, tb - ta]), counts, axis=1)
-            u = t - per[0]
-            u /= per[1]
         np.clip(u, 0.0, 1.0, out=u)
-        # monomial coefficients in u per segment (channel-major), then Horner per sample
-        coef = np.stack([c3 - c0 + 3.0 * (c1 - c2), 3.0 * (c0 - 2.0 * c1 + c2), 3.0 * (c1 - c0), c0]).transpose(0, 2, 1)
-        coef = np.repeat(coef, counts, axis=2)  # (4, c, n)
+        coef = rep[-4 * c:].reshape(4, c, -1)
         out = coef[0]
-        for c in coef[1:]:
+        for k in coef[1:]:
             out *= u
-            out += c
+            out += k
         return out
 
 
