@@ -698,42 +698,35 @@ def _probes(rnd: np.ndarray, a: np.ndarray, lo: np.ndarray, hi: np.ndarray, e_lo
     _ROUNDS_BEFORE_SPLIT rounds the bracket is split evenly; every untested end once
     the bracket holds few. Exact when E grows with b; otherwise some b with
     E(a, b) <= tol < E(a, b + 1)."""
-    k = _PROBES_FIRST
-    probes = np.zeros((a.size, k), np.int64)
     first = rnd == 0
-    if first.any():
-        probes[first] = np.rint(a[first, None] + np.maximum(guess[first], 1.0)[:, None] * _FIRST_SPREAD)
-    pred = ~first & (rnd < _ROUNDS_BEFORE_SPLIT)
-    if pred.any():
-        la, ha, el, eh = lo[pred] - a[pred], hi[pred] - a[pred], e_lo[pred], e_hi[pred]
-        target = _predicted_reach(la, ha, el, eh, tol)
-        # bracketed: spread over a part of it (the log-linear guess is close); else as wide as at first
-        width = np.log(np.maximum(ha, 1) / np.maximum(la, 1))
-        spread = np.where(np.isfinite(el) & np.isfinite(eh), np.minimum(_SPREAD, 0.25 * width), _SPREAD)
-        p = np.rint(a[pred, None] + target[:, None] * np.exp(_LATER_SPREAD * spread[:, None]))
-        probes[pred, :_PROBES] = p
-        probes[pred, _PROBES:] = p[:, -1:]
-    split = ~first & ~pred
+    la, ha = lo - a, hi - a
+    target = _predicted_reach(la, ha, e_lo, e_hi, tol)
+    # bracketed: spread over a part of it (the log-linear guess is close); else as wide as at first
+    width = np.log(np.maximum(ha, 1) / np.maximum(la, 1))
+    spread = np.where(np.isfinite(e_lo) & np.isfinite(e_hi), np.minimum(_SPREAD, 0.25 * width), _SPREAD)
+    centre = np.where(first, np.maximum(guess, 1.0), target)
+    logs = np.where(first[:, None], _FIRST_LOGS, _LATER_LOGS * spread[:, None])
+    probes = np.rint(a[:, None] + centre[:, None] * np.exp(logs))
+    # guaranteed progress: split the bracket evenly
+    split = rnd >= _ROUNDS_BEFORE_SPLIT
     if split.any():
-        lg, hg = lo[split], hi[split]
-        p = lg[:, None] + ((hg - lg)[:, None] * np.arange(1, _PROBES + 1)) // (_PROBES + 1)
-        probes[split, :_PROBES] = p
-        probes[split, _PROBES:] = p[:, -1:]
+        probes = np.where(split[:, None], lo[:, None] + ((hi - lo)[:, None] * _SPLIT_AT) // (_PROBES + 1), probes)
     # every untested end once the bracket holds few
-    per = np.where(first, _PROBES_FIRST, _PROBES)
-    few = hi - lo - 1 <= per
+    few = hi - lo - 1 <= np.where(first, _PROBES_FIRST, _PROBES)
     if few.any():
-        fill = lo[few, None] + np.arange(1, k + 1)
-        fill[:, _PROBES:] = np.where(first[few, None], fill[:, _PROBES:], fill[:, _PROBES - 1:_PROBES])
-        probes[few] = fill
-    probes = np.sort(np.clip(probes, (lo + 1)[:, None], (hi - 1)[:, None]), axis=1)
+        probes = np.where(few[:, None], lo[:, None] + np.where(first[:, None], _FILL_FIRST, _FILL_LATER), probes)
+    probes = np.sort(np.clip(probes.astype(np.int64), (lo + 1)[:, None], (hi - 1)[:, None]), axis=1)
     valid = np.ones(probes.shape, bool)
     valid[:, 1:] = probes[:, 1:] != probes[:, :-1]
     return probes, valid
 
 
-_FIRST_SPREAD = np.exp(np.linspace(-_SPREAD, _SPREAD, _PROBES_FIRST))
-_LATER_SPREAD = np.linspace(-1.0, 1.0, _PROBES)
+# the probes' offsets per round, _PROBES_FIRST columns (later rounds repeat their last probe)
+_FIRST_LOGS = np.linspace(-_SPREAD, _SPREAD, _PROBES_FIRST)  # logs of the lengths over the guess
+_LATER_LOGS = np.concatenate([np.linspace(-1.0, 1.0, _PROBES), np.ones(_PROBES_FIRST - _PROBES)])  # times the spread
+_SPLIT_AT = np.minimum(np.arange(1, _PROBES_FIRST + 1), _PROBES)
+_FILL_FIRST = np.arange(1, _PROBES_FIRST + 1)
+_FILL_LATER = np.minimum(_FILL_FIRST, _PROBES)
 
 
 def _predicted_reach(len_lo: np.ndarray, len_hi: np.ndarray, e_lo: np.ndarray, e_hi: np.ndarray,
