@@ -601,87 +601,169 @@ def _sweep(prob: _Problem, keys: np.ndarray, tol: float, min_spacing: float, bou
 
     ``bounds`` are increasing positions in ``keys`` (first 0, last keys.size - 1)
     that cut it into blocks; the keys at the bounds stay. Each block flagged in
-    ``redo`` gets new inner keys: from its start, the next key is the furthest
-    candidate whose segment is within tol; other blocks keep theirs. That is the
-    fewest keys for the block when a segment within tol stays within tol when
-    shortened.
+    ``redo`` gets new inner keys, the fewest for the block when a segment within tol
+    stays within tol when shortened (``_greedy``: from both ends of the block at once,
+    joined where they meet); other blocks keep theirs."""
+    start = keys[bounds[:-1]]
+    owner = np.clip(np.searchsorted(start, keys, side="right") - 1, 0, start.size - 1)
+    new, unfinished = _greedy(prob, keys, tol, min_spacing, bounds, redo, True)
+    # not converged (error far from monotone in the spacing): keep the old keys there
+    found = [start, keys[~redo[owner] | unfinished[owner]], keys[-1:], new]
+    return np.unique(np.concatenate(found))
 
-    The search for each next key (``_probes``: rounds of trial ends, all blocks at
-    once) runs per block: a block whose key is found starts the search for its next
-    one in the next round, without waiting for the others."""
+
+def _greedy(prob: _Problem, keys: np.ndarray, tol: float, min_spacing: float, bounds: np.ndarray,
+            redo: np.ndarray, both: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The greedy of ``_sweep`` in the blocks flagged in ``redo``: the inner keys
+    found there, and the blocks not finished (whose keys are not among them).
+
+    From the start of each block the next key is the furthest candidate whose
+    segment is within tol; with ``both``, at the same time from its end the next key
+    back is the furthest one back. Under monotone errors the i-th key forward F_i is
+    the furthest any i keys reach and the j-th back B_j the furthest back from which
+    j keys reach the end, so the fewest segments are the least i + j with F_i >= B_j:
+    keys F_0 .. F_(i-1), B_j .. B_0, in about half the steps. The join (F_(i-1), B_j)
+    is a shortening of (F_(i-1), F_i); it is checked, and where it fails (the error
+    not monotone there), so is (F_i, B_(j-1)) (as many keys); where both fail, the
+    greedy forward fills (F_(i-1), B_(j-1)).
+
+    The search for each next key (``_probes``: rounds of trial ends, all searches at
+    once) runs per search: one whose key is found starts the search for its next one
+    in the next round, without waiting for the others. A backward search runs forward
+    in a mirrored copy of the candidate times (index x -> 2n - 1 - x)."""
     cand_t = prob.cand_t
+    n = cand_t.size
     eps = 1e-9 * max(1.0, float(np.abs(cand_t).max()))
     start, end = keys[bounds[:-1]], keys[bounds[1:]]
-    # predicted reach (candidate indices): the mean segment of the block, then the last one found
-    guess = _FIRST_REACH * np.maximum((end - start) / np.diff(bounds), 1.0)
+    nb = start.size
     block = int(np.diff(bounds)[redo].max(initial=1))
-    owner = np.clip(np.searchsorted(start, keys, side="right") - 1, 0, start.size - 1)
-    kept = keys[~redo[owner]]
-    found = [start, kept, keys[-1:]]
-    # the search state per block: its start a, the bracket lo (within tol, or the shortest step) < hi
-    # (beyond tol, or past the block end) with the errors measured there (NaN: not), its round
-    a = start.copy()
-    lo, hi = np.zeros_like(a), np.zeros_like(a)
-    step_min = np.zeros_like(a)
+    limit = 4 * block + 8  # keys per search at most (then the old keys stay in that block)
+    m2 = 2 * n - 1
+    times = np.concatenate([cand_t, (2.0 * float(np.abs(cand_t).max()) + 2.0 * min_spacing + 1.0) - cand_t[::-1]])
+    # searches 0 .. nb - 1 forward from the block starts, nb .. 2 nb - 1 back from the ends (mirrored)
+    a = np.concatenate([start, m2 - end])
+    goal = np.concatenate([end, m2 - start])
+    # predicted reach (candidate indices): the mean segment of the block, then the last one found
+    guess = np.tile(_FIRST_REACH * np.maximum((end - start) / np.diff(bounds), 1.0), 2)
+    last = np.searchsorted(times, times[goal] - min_spacing + eps, side="right") - 1  # the last key before the goal
+    # the search state: the bracket lo (within tol, or the shortest step) < hi (beyond tol, or past the
+    # goal) with the errors measured there (NaN: not), its round, the keys placed
+    lo, hi, step_min = np.zeros_like(a), np.zeros_like(a), np.zeros_like(a)
     e_lo, e_hi = np.full(a.size, np.nan), np.full(a.size, np.nan)
     rnd = np.zeros(a.size, np.int64)
-    count = np.zeros(a.size, np.int64)  # keys placed per block
-    last = np.searchsorted(cand_t, cand_t[end] - min_spacing + eps, side="right") - 1  # the last key before the end
+    count = np.zeros(a.size, np.int64)
+    # the keys found per block, forward (unused: n, after every key) and back (unused: -1, before every key)
+    fwd = np.full((nb, limit + 1), n, np.int64)
+    bwd = np.full((nb, limit + 1), -1, np.int64)
+    fwd[:, 0], bwd[:, 0] = start, end
+    done = ~redo  # blocks finished (or not redone)
+    unfinished = np.zeros(nb, bool)
+    cut_i, cut_j = np.zeros(nb, np.int64), np.zeros(nb, np.int64)  # the join: F_(i-1) to B_j
 
-    def begin(blocks: np.ndarray) -> None:
-        step_min[blocks] = np.minimum(
-            np.searchsorted(cand_t, cand_t[a[blocks]] + min_spacing - eps, side="left"), end[blocks])
-        lo[blocks], hi[blocks] = step_min[blocks], end[blocks] + 1
-        e_lo[blocks] = e_hi[blocks] = np.nan
-        rnd[blocks] = 0
+    def begin(s: np.ndarray) -> None:
+        step_min[s] = np.minimum(np.searchsorted(times, times[a[s]] + min_spacing - eps, side="left"), goal[s])
+        lo[s], hi[s] = step_min[s], goal[s] + 1
+        e_lo[s] = e_hi[s] = np.nan
+        rnd[s] = 0
 
-    active = np.flatnonzero(redo & (a < end))
-    begin(active)
-    limit = 4 * block + 8  # keys per block at most (then the old keys stay there)
+    live = np.concatenate([redo, redo & both]) & (a < goal)
+    done |= ~live[:nb] & ~live[nb:]  # an empty block (start == end)
+    begin(np.flatnonzero(live))
     for _ in range(limit * _MAX_ROUNDS):
-        if active.size == 0:
+        act = np.flatnonzero(live)
+        if act.size == 0:
             break
-        # blocks whose bracket is closed (or whose search ran out of rounds) place their key
-        done = active[(hi[active] - lo[active] <= 1) | (rnd[active] >= _MAX_ROUNDS)]
-        if done.size:
-            r, b_end = lo[done], end[done]
-            # a key closer than min_spacing before the block end is not allowed: step back
-            nxt = np.where(r >= b_end, b_end, np.minimum(r, last[done]))
-            nxt = np.where(nxt < step_min[done], b_end, nxt)
-            guess[done] = np.maximum(r - a[done], 1)
-            a[done] = nxt
-            found.append(nxt)
-            count[done] += 1
-            going = done[(nxt < b_end) & (count[done] < limit)]
+        # searches whose bracket is closed (or that ran out of rounds) place their key
+        closed = act[(hi[act] - lo[act] <= 1) | (rnd[act] >= _MAX_ROUNDS)]
+        if closed.size:
+            r, g_end = lo[closed], goal[closed]
+            # a key closer than min_spacing before the goal is not allowed: step back
+            nxt = np.where(r >= g_end, g_end, np.minimum(r, last[closed]))
+            nxt = np.where(nxt < step_min[closed], g_end, nxt)
+            guess[closed] = np.maximum(r - a[closed], 1)
+            a[closed] = nxt
+            count[closed] += 1
+            ahead = closed < nb
+            f, bk = closed[ahead], closed[~ahead] - nb
+            fwd[f, count[f]] = nxt[ahead]
+            bwd[bk, count[bk + nb]] = m2 - nxt[~ahead]
+            # where the two meet: the least i + j with F_i >= B_j, among pairs with a new key
+            blk = np.unique(closed % nb)
+            p, q = count[blk], count[blk + nb]
+            j_star = (bwd[blk] > fwd[blk, p][:, None]).sum(axis=1)  # the first B_j <= F_p
+            i_star = (fwd[blk] < bwd[blk, q][:, None]).sum(axis=1)  # the first F_i >= B_q
+            by_f = np.where(j_star <= q, p + j_star, _BIG)
+            by_b = np.where(i_star <= p, i_star + q, _BIG)
+            met = np.minimum(by_f, by_b) < _BIG
+            pick_f = by_f <= by_b
+            mb = blk[met]
+            cut_i[mb] = np.where(pick_f, p, i_star)[met]
+            cut_j[mb] = np.where(pick_f, j_star, q)[met]
+            done[mb] = True
+            stuck = blk[~met & ((count[blk] >= limit) | (count[blk + nb] >= limit))]
+            unfinished[stuck] = True
+            done[stuck] = True
+            live &= np.tile(~done, 2) & (a < goal)
+            going = closed[live[closed]]
             begin(going)
-            active = np.flatnonzero(redo & (a < end) & (count < limit))
-            if active.size == 0:
+            act = np.flatnonzero(live)
+            if act.size == 0:
                 break
-        g = active
-        ag, lg, hg = a[g], lo[g], hi[g]
-        probes, valid = _probes(rnd[g], ag, lg, hg, e_lo[g], e_hi[g], guess[g], tol)
+        ag, lg, hg = a[act], lo[act], hi[act]
+        probes, valid = _probes(rnd[act], ag, lg, hg, e_lo[act], e_hi[act], guess[act], tol)
         rows, cols = np.nonzero(valid)
+        ends = probes[rows, cols]
+        starts = ag[rows]
+        back = act[rows] >= nb
         err = np.full(probes.shape, np.nan)
-        err[rows, cols] = prob.segment_errors(ag[rows], probes[rows, cols])
+        err[rows, cols] = prob.segment_errors(np.where(back, m2 - ends, starts), np.where(back, m2 - starts, ends))
         # the furthest end within tol, then the nearest one beyond tol past it
         good = np.where(err <= tol, probes, -1)
         col = np.argmax(good, axis=1)
-        best = good[np.arange(g.size), col]
+        best = good[np.arange(act.size), col]
         up = best > lg
-        e_lo[g[up]] = err[up, col[up]]
-        lo[g[up]] = best[up]
-        bad = np.where((err > tol) & (probes > lo[g][:, None]), probes, _BIG)
+        e_lo[act[up]] = err[up, col[up]]
+        lo[act[up]] = best[up]
+        bad = np.where((err > tol) & (probes > lo[act][:, None]), probes, _BIG)
         col = np.argmin(bad, axis=1)
-        first_bad = bad[np.arange(g.size), col]
+        first_bad = bad[np.arange(act.size), col]
         down = first_bad < hg
-        e_hi[g[down]] = err[down, col[down]]
-        hi[g[down]] = first_bad[down]
-        rnd[g] += 1
-    unfinished = np.zeros(start.size, bool)
-    unfinished[redo & (a < end)] = True
-    if unfinished.any():  # not converged (error far from monotone in the spacing): keep the old keys there
-        found.append(keys[unfinished[owner] & (keys > a[owner])])
-    return np.unique(np.concatenate(found))
+        e_hi[act[down]] = err[down, col[down]]
+        hi[act[down]] = first_bad[down]
+        rnd[act] += 1
+    unfinished |= ~done
+    finished = redo & ~unfinished
+    cols = np.arange(limit + 1)
+    take_f = finished[:, None] & (cols >= 1) & (cols < cut_i[:, None])
+    take_b = finished[:, None] & (cols >= 1) & (cols <= cut_j[:, None])
+    # check the joins between a key forward and one back (a shortening of a segment found: holds when
+    # the error is monotone)
+    join = np.flatnonzero(finished & (cut_i >= 1) & (cut_j >= 1))
+    extra = []
+    if join.size:
+        bad = _bad_joins(prob, fwd[join, cut_i[join] - 1], bwd[join, cut_j[join]], tol, min_spacing, eps)
+        if bad.any():
+            join = join[bad]
+            ok = ~_bad_joins(prob, fwd[join, cut_i[join]], bwd[join, cut_j[join] - 1], tol, min_spacing, eps)
+            take_f[join[ok], cut_i[join[ok]]] = True  # keys F_0 .. F_i, B_(j-1) .. B_0
+            take_b[join, cut_j[join]] = False
+            gap = join[~ok]
+            if gap.size:  # forward from F_(i-1) to B_(j-1)
+                ga, gb = fwd[gap, cut_i[gap] - 1], bwd[gap, cut_j[gap] - 1]
+                sub = np.unique(np.concatenate([ga, gb]))
+                inner = np.isin(sub[:-1], ga) & np.isin(sub[1:], gb)
+                filled, stuck = _greedy(prob, sub, tol, min_spacing, np.arange(sub.size), inner, False)
+                extra.append(filled)
+                back = gap[stuck[np.searchsorted(sub, ga)]]  # not filled: the join stays as it was
+                take_b[back, cut_j[back]] = True
+    return np.concatenate([fwd[take_f], bwd[take_b]] + extra), unfinished
+
+
+def _bad_joins(prob: _Problem, ia: np.ndarray, ib: np.ndarray, tol: float, min_spacing: float,
+               eps: float) -> np.ndarray:
+    """Which joins (ia, ib) (candidate indices) are closer than min_spacing or beyond tol."""
+    t = prob.cand_t
+    return ~((t[ib] - t[ia] >= min_spacing - eps) & (prob.segment_errors(ia, ib) <= tol))
 
 
 _BIG = np.iinfo(np.int64).max
