@@ -229,10 +229,11 @@ def _near_quaternions_cm(f: np.ndarray, r: np.ndarray, order: str) -> np.ndarray
     cd *= d2 * -0.5
     cd += 1.0  # cos d = 1 - d^2/2 (1 - d^2/12 (1 - d^2/30))
     ce, se = r[7:10], r[10:13]
-    c = ce * cd
-    c -= se * sd
-    s = se * cd
-    s += ce * sd
+    with np.errstate(invalid="ignore"):  # a non-finite angle: computed directly below
+        c = ce * cd
+        c -= se * sd
+        s = se * cd
+        s += ce * sd
     far = np.flatnonzero(~(np.abs(d) <= _SMALL_HALF).all(axis=0))
     if far.size:
         half = 0.5 * f[:, far]
