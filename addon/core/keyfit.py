@@ -453,6 +453,15 @@ class _Problem:
                         self.cand_v, self.cand_s, self.cand_sl, self.error if error is None else error,
                         self.float32, self.room[keep])
 
+    def _against(self, fitted: np.ndarray, ref: np.ndarray) -> np.ndarray:
+        """The error of fitted samples (c, n) against their reference columns (k, n)."""
+        err = np.asarray(self.error.against(fitted, ref), dtype=float)
+        if err.shape != fitted.shape[1:]:
+            raise ValueError(f"error_fn must return one error per sample, shape {fitted.shape[1:]}; got {err.shape}")
+        if not np.isfinite(err).all():
+            err[~np.isfinite(err)] = np.inf
+        return err
+
     def _sample_errors(self, ia: np.ndarray, ib: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Error at every grid sample of each segment (ia[i], ib[i]), concatenated; the
         start of each segment's run, and the samples' grid indices."""
@@ -460,13 +469,43 @@ class _Problem:
         counts = self.cand_grid[ib] - gs + 1
         starts = np.cumsum(counts) - counts
         idx = np.arange(int(counts.sum())) + np.repeat(gs - starts, counts)
-        fitted = self._fitted(ia, ib, counts, idx)
-        err = np.asarray(self.error.against(fitted, np.take(self.ref, idx, axis=1)), dtype=float)
-        if err.shape != idx.shape:
-            raise ValueError(f"error_fn must return one error per sample, shape {idx.shape}; got {err.shape}")
-        if not np.isfinite(err).all():
-            err[~np.isfinite(err)] = np.inf
-        return err, starts, idx
+        return self._against(self._fitted(ia, ib, counts, idx), np.take(self.ref, idx, axis=1)), starts, idx
+
+    def _maxima(self, ia: np.ndarray, ib: np.ndarray, room: bool, bare: bool):
+        """Per segment (ia[i], ib[i]): the largest error with the room (when ``room``)
+        and without it (when ``bare``), else None.
+
+        A chain of segments (each starting where the one before ends, as the keys of a
+        fit) is measured on its grid samples once each, each by the segment it starts
+        or lies in (the reference and room rows used in place, not gathered), and the
+        samples at its inner keys again by the segment they end: the same errors."""
+        if ia.size < 2 or not np.array_equal(ia[1:], ib[:-1]):
+            err, starts, idx = self._sample_errors(ia, ib)
+            out_bare = np.maximum.reduceat(err, starts) if bare else None
+            if not room:
+                return None, out_bare
+            err += self.room[idx]
+            return np.maximum.reduceat(err, starts), out_bare
+        gs, ge = self.cand_grid[ia], self.cand_grid[ib]
+        g0, g1 = int(gs[0]), int(ge[-1]) + 1
+        counts = ge - gs
+        counts[-1] += 1
+        err = self._against(self._fitted(ia, ib, counts, np.arange(g0, g1)), self.ref[:, g0:g1])
+        inner = ge[:-1]
+        err_end = self._against(self._fitted(ia[:-1], ib[:-1], np.ones(inner.size, np.int64), inner),
+                                np.take(self.ref, inner, axis=1))
+        starts = gs - g0
+        out_bare = None
+        if bare:
+            out_bare = np.maximum.reduceat(err, starts)
+            np.maximum(out_bare[:-1], err_end, out=out_bare[:-1])
+        if not room:
+            return None, out_bare
+        err += self.room[g0:g1]
+        err_end += self.room[inner]
+        out = np.maximum.reduceat(err, starts)
+        np.maximum(out[:-1], err_end, out=out[:-1])
+        return out, out_bare
 
     def segment_errors(self, ia: np.ndarray, ib: np.ndarray, room: bool = True) -> np.ndarray:
         """Max error over the grid samples in [cand_t[ia], cand_t[ib]] for each pair
@@ -474,19 +513,14 @@ class _Problem:
         sample's error counts with its allowance for Blender's float32 arithmetic."""
         if ia.size == 0:
             return np.zeros(0)
-        err, starts, idx = self._sample_errors(ia, ib)
-        if room:
-            err += self.room[idx]
-        return np.maximum.reduceat(err, starts)
+        with_room, bare = self._maxima(ia, ib, room, not room)
+        return with_room if room else bare
 
     def segment_errors_both(self, ia: np.ndarray, ib: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(with the room, without it): ``segment_errors`` both ways in one pass."""
         if ia.size == 0:
             return np.zeros(0), np.zeros(0)
-        err, starts, idx = self._sample_errors(ia, ib)
-        bare = np.maximum.reduceat(err, starts)
-        err += self.room[idx]
-        return np.maximum.reduceat(err, starts), bare
+        return self._maxima(ia, ib, True, True)
 
     def _fitted(self, ia: np.ndarray, ib: np.ndarray, counts: np.ndarray, idx: np.ndarray) -> np.ndarray:
         """The Bezier segments (ia, ib) (handles at 1/3 spacing) at their grid samples

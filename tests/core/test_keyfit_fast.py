@@ -229,3 +229,37 @@ def test_failed_joins_fall_back(failing, monkeypatch):
     monkeypatch.setattr(keyfit, "_bad_joins", real)
     plain = fit_keys(0.0, 3000.0, v, s, 1e-4)
     assert len(plain) <= len(fk) <= len(plain) + 3 * len(calls)
+
+
+# ----------------------------------------------------------------- a chain of segments measured once per sample
+def _problem(monkeypatch, *args, **kwargs):
+    """The full-grid problem of a fit (captured), and the fit."""
+    seen = {}
+    real = keyfit._solve
+
+    def solve(prob, sub, *rest):
+        seen["prob"] = prob
+        return real(prob, sub, *rest)
+
+    monkeypatch.setattr(keyfit, "_solve", solve)
+    fk = fit_keys(*args, **kwargs)
+    return seen["prob"], fk
+
+
+@pytest.mark.parametrize("case", ["location", "euler", "no float32"])
+def test_a_chain_of_segments_measures_as_each_segment_alone(case, monkeypatch):
+    if case == "euler":
+        (v, s), err, tol = tumble(), euler_angle_error("ZYX"), DEFAULT_ROTATION_TOL
+    else:
+        (v, s), err, tol = circle(5.0, 97.0), None, 1e-4
+    prob, fk = _problem(monkeypatch, 0.0, 700.0, v, s, tol, error_fn=err, float32=case != "no float32",
+                        candidates=np.arange(0.0, 700.5, 0.5))
+    keys = np.searchsorted(prob.cand_t, fk.times)
+    for ia, ib in [(keys[:-1], keys[1:]), (keys[3:9], keys[4:10]), (np.arange(0, 60), np.arange(1, 61))]:
+        with_room, bare = prob.segment_errors_both(ia, ib)
+        err_s, starts, idx = prob._sample_errors(ia, ib)  # each segment on its own samples
+        assert np.array_equal(bare, np.maximum.reduceat(err_s, starts))
+        assert np.array_equal(with_room, np.maximum.reduceat(err_s + prob.room[idx], starts))
+        assert np.array_equal(prob.segment_errors(ia, ib, room=False), bare)
+        assert np.array_equal(prob.segment_errors(ia, ib), with_room)
+    assert fk.max_error == prob.segment_errors_both(keys[:-1], keys[1:])[1].max()
