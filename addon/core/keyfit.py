@@ -424,7 +424,7 @@ class _Problem:
     ``SampleError.reference`` on the grid) is computed once."""
 
     def __init__(self, grid, ref, cand_grid, cand_v, slopes, slopes_left, error: SampleError, float32: bool,
-                 room: np.ndarray):
+                 room: np.ndarray, same_keys: _Problem | None = None):
         self.grid = grid  # (N,) frames
         self.ref = np.ascontiguousarray(ref)  # (k, N) the error's reference of the exact motion (rows contiguous)
         self.cand_grid = cand_grid  # grid index of each candidate key time
@@ -435,12 +435,15 @@ class _Problem:
         self.error = error
         self.float32 = float32
         self.room = room  # (N,) error allowance added to each sample's error (float32 arithmetic)
-        if float32:  # keys as an F-curve stores them
-            self.cand_v32, self.cand_t32 = _f32(cand_v), _f32(self.cand_t)
+        if same_keys is not None:  # a subset: the same candidates
+            self.cand_v32, self.cand_t32 = same_keys.cand_v32, same_keys.cand_t32
+            self._at_start, self._at_end = same_keys._at_start, same_keys._at_end
+            return
+        self.cand_v32, self.cand_t32 = (_f32(cand_v), _f32(self.cand_t)) if float32 else (cand_v, self.cand_t)
         # what a segment needs of its start and of its end key, channel-major (one gather each):
         # time, its float32, the value, its float32, the slope (outgoing at the start, incoming at the end)
-        t32 = self.cand_t32 if float32 else self.cand_t
-        v32 = self.cand_v32 if float32 else cand_v
+        # (keys as an F-curve stores them in float32; without float32 the same as the exact ones)
+        t32, v32 = self.cand_t32, self.cand_v32
         self._at_start = np.ascontiguousarray(np.vstack([self.cand_t, t32, cand_v.T, v32.T, slopes.T]))
         self._at_end = self._at_start if slopes_left is slopes else np.ascontiguousarray(
             np.vstack([self.cand_t, t32, cand_v.T, v32.T, slopes_left.T]))
@@ -451,7 +454,7 @@ class _Problem:
         pos = np.cumsum(keep) - 1
         return _Problem(self.grid[keep], self.ref[:, keep] if ref is None else ref, pos[self.cand_grid],
                         self.cand_v, self.cand_s, self.cand_sl, self.error if error is None else error,
-                        self.float32, self.room[keep])
+                        self.float32, self.room[keep], self)
 
     def _against(self, fitted: np.ndarray, ref: np.ndarray) -> np.ndarray:
         """The error of fitted samples (c, n) against their reference columns (k, n)."""
