@@ -9,10 +9,11 @@ a segment's error depends only on its two end keys. The fitter
 1. splits every segment that is too far off, all at once per round, measuring at the
    candidate key times only (a cheap first partition: the local key spacing);
 2. then, in blocks of 32 keys of that partition side by side, places each next key at
-   the furthest candidate whose segment stays within tol (rounds of several trial ends
-   per block, led by the 4th-power growth of the error with the spacing, vectorized
-   over the blocks), checked on a sub-grid of 2 samples per frame: the fewest keys
-   when shortening a segment never raises its error, within about one key per block;
+   the furthest candidate whose segment stays within tol, from both ends of each block
+   at once, joined where the two meet (rounds of several trial ends per search, led by
+   the 4th-power growth of the error with the spacing, vectorized over the searches),
+   checked on a sub-grid of 2 samples per frame: the fewest keys when shortening a
+   segment never raises its error, within about one key per block;
 3. checks every segment on the full check grid, once; a segment that fails there (its
    error peaks between the sub-grid's samples) is fitted again on the full grid with
    the next ones, and a last refine and merge pass catches any segment left over.
@@ -22,7 +23,9 @@ a segment's error depends only on its two end keys. The fitter
    a dense one.
 
 The exact motion is evaluated once, on the check grid; error functions that are
-``SampleError``s prepare their side of it once (an Euler error its quaternions).
+``SampleError``s prepare their side of it once (an Euler error its quaternions, and the
+cosines and sines of its half angles, from which those of fitted angles near them
+follow by angle addition).
 
 Errors are measured on the keys and handles rounded to float32, as an F-curve stores
 them, plus a per-sample room for Blender's own float32 arithmetic.
