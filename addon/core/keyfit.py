@@ -985,20 +985,14 @@ def fit_keys(
         return FittedKeys(np.array([t0]), v, s, 0.0, tol, float32)
 
     brk = _frames_inside(breaks, t0, t1, "breaks", strict=True)
-    uniform = check_grid(t0, t1, samples_per_frame)
     if candidates is not None:
         cand = _frames_inside(candidates, t0, t1, "candidates", strict=False)
     else:
         cand = np.arange(np.ceil(t0), np.floor(t1) + 1.0)
     cand = np.unique(np.concatenate([[t0, t1], cand, brk]))
-    # the grid holds every candidate exactly; drop uniform samples that nearly coincide with one
-    eps = 1e-9 * max(1.0, abs(t0), abs(t1))
-    near = np.clip(np.searchsorted(cand, uniform), 1, cand.size - 1)
-    dist = np.minimum(np.abs(uniform - cand[near - 1]), np.abs(cand[near] - uniform))
-    uniform_at = np.flatnonzero(dist > eps)
-    uniform_kept = uniform[uniform_at]
-    grid = np.union1d(cand, uniform_kept)
-    cand_grid = np.searchsorted(grid, cand)
+    # the search checks a sub-grid (the candidates and every step-th uniform sample)
+    grid, cand_grid, search = _check_samples(t0, t1, samples_per_frame, cand,
+                                             max(1, samples_per_frame // _SEARCH_SPF))
 
     exact = _as_channels(value_fn(grid), grid.size, "value_fn")
     slopes = _as_channels(slope_fn(cand), cand.size, "slope_fn")
@@ -1031,10 +1025,6 @@ def fit_keys(
     prob = _Problem(grid, ref, cand_grid, exact[cand_grid], slopes, slopes_left, error, float32, room)
     # the search checks a sub-grid (the candidates and every step-th uniform sample), with the error's
     # cheaper form if it has one; the result is checked on the full grid with the error itself
-    step = max(1, samples_per_frame // _SEARCH_SPF)
-    search = np.zeros(grid.size, bool)
-    search[np.searchsorted(grid, uniform_kept[uniform_at % step == 0])] = True
-    search[cand_grid] = True
     if error.search is not None:
         sub = prob.subset(search, error.search, np.asarray(error.search.reference(exact[search].T), dtype=float))
     else:
@@ -1046,6 +1036,32 @@ def fit_keys(
     left_out = None if prob.cand_sl is prob.cand_s else prob.cand_sl[keys]
     return FittedKeys(prob.cand_t[keys], prob.cand_v[keys], prob.cand_s[keys], float(seg_bare.max()), tol, float32,
                       left_out, worst_room, float(seg_err.max()))
+
+
+def _check_samples(t0: float, t1: float, samples_per_frame: int, cand: np.ndarray,
+                   step: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The check grid (the uniform grid of ``check_grid`` and every candidate ``cand``),
+    the candidates' indices in it, and the search's samples (a mask: the candidates and
+    every ``step``-th uniform sample). Uniform samples that nearly coincide with a
+    candidate give way to it. Keys on every whole frame of a whole-frame range (the
+    default) lie on the uniform grid: then it is the check grid as it is."""
+    uniform = check_grid(t0, t1, samples_per_frame)
+    eps = 1e-9 * max(1.0, abs(t0), abs(t1))
+    n = cand.size
+    if (t0 == np.floor(t0) and t1 - t0 == n - 1 and 1.0 / samples_per_frame > 4 * eps
+            and np.array_equal(cand, t0 + np.arange(n))):
+        at = np.arange(uniform.size)
+        return uniform, at[::samples_per_frame], (at % step == 0) | (at % samples_per_frame == 0)
+    near = np.clip(np.searchsorted(cand, uniform), 1, n - 1)
+    dist = np.minimum(np.abs(uniform - cand[near - 1]), np.abs(cand[near] - uniform))
+    uniform_at = np.flatnonzero(dist > eps)
+    uniform_kept = uniform[uniform_at]
+    grid = np.union1d(cand, uniform_kept)
+    cand_grid = np.searchsorted(grid, cand)
+    search = np.zeros(grid.size, bool)
+    search[np.searchsorted(grid, uniform_kept[uniform_at % step == 0])] = True
+    search[cand_grid] = True
+    return grid, cand_grid, search
 
 
 def _float32_room(exact: np.ndarray, error: SampleError, ref: np.ndarray) -> np.ndarray:

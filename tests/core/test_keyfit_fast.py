@@ -263,3 +263,35 @@ def test_a_chain_of_segments_measures_as_each_segment_alone(case, monkeypatch):
         assert np.array_equal(prob.segment_errors(ia, ib, room=False), bare)
         assert np.array_equal(prob.segment_errors(ia, ib), with_room)
     assert fk.max_error == prob.segment_errors_both(keys[:-1], keys[1:])[1].max()
+
+
+# ----------------------------------------------------------------- the check grid of whole-frame keys
+def _check_samples_general(t0, t1, spf, cand, step):
+    """The check grid, candidate indices and search mask the general way (a union)."""
+    uniform = check_grid(t0, t1, spf)
+    eps = 1e-9 * max(1.0, abs(t0), abs(t1))
+    near = np.clip(np.searchsorted(cand, uniform), 1, cand.size - 1)
+    dist = np.minimum(np.abs(uniform - cand[near - 1]), np.abs(cand[near] - uniform))
+    kept_at = np.flatnonzero(dist > eps)
+    grid = np.union1d(cand, uniform[kept_at])
+    cand_grid = np.searchsorted(grid, cand)
+    search = np.zeros(grid.size, bool)
+    search[np.searchsorted(grid, uniform[kept_at][kept_at % step == 0])] = True
+    search[cand_grid] = True
+    return grid, cand_grid, search
+
+
+@pytest.mark.parametrize("t0, t1", [(0.0, 1.0), (1.0, 250.0), (-37.0, 411.0), (9000.0, 10000.0), (1e6, 1e6 + 300.0)])
+@pytest.mark.parametrize("spf", [1, 2, 3, 5, 8, 13])
+def test_whole_frame_check_grid_is_the_union(t0, t1, spf):
+    cand = np.arange(t0, t1 + 1.0)
+    step = max(1, spf // keyfit._SEARCH_SPF)
+    got = keyfit._check_samples(t0, t1, spf, cand, step)
+    want = _check_samples_general(t0, t1, spf, cand, step)
+    for a, b in zip(got, want):
+        assert np.array_equal(a, b)
+    # off-frame ends and extra candidates take the general way, as before
+    for t0b, t1b, extra in [(t0 + 0.25, t1, []), (t0, t1 - 0.5, []), (t0, t1, [t0 + 0.5])]:
+        c = np.unique(np.concatenate([[t0b, t1b], np.arange(np.ceil(t0b), np.floor(t1b) + 1.0), extra]))
+        for a, b in zip(keyfit._check_samples(t0b, t1b, spf, c, step), _check_samples_general(t0b, t1b, spf, c, step)):
+            assert np.array_equal(a, b)
