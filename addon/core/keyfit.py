@@ -821,24 +821,28 @@ def _probes(rnd: np.ndarray, a: np.ndarray, lo: np.ndarray, hi: np.ndarray, e_lo
     _ROUNDS_BEFORE_SPLIT rounds the bracket is split evenly; every untested end once
     the bracket holds few. Exact when E grows with b; otherwise some b with
     E(a, b) <= tol < E(a, b + 1)."""
+    lo_all, hi_all = lo, hi
     first = rnd == 0
-    la, ha = lo - a, hi - a
-    target = _predicted_reach(la, ha, e_lo, e_hi, tol)
-    # bracketed: spread over a part of it (the log-linear guess is close); else as wide as at first
-    width = np.log(np.maximum(ha, 1) / np.maximum(la, 1))
-    spread = np.where(np.isfinite(e_lo) & np.isfinite(e_hi), np.minimum(_SPREAD, 0.25 * width), _SPREAD)
-    centre = np.where(first, np.maximum(guess, 1.0), target)
-    logs = np.where(first[:, None], _FIRST_LOGS, _LATER_LOGS * spread[:, None])
-    probes = np.rint(a[:, None] + centre[:, None] * np.exp(logs))
-    # guaranteed progress: split the bracket evenly
-    split = rnd >= _ROUNDS_BEFORE_SPLIT
-    if split.any():
-        probes = np.where(split[:, None], lo[:, None] + ((hi - lo)[:, None] * _SPLIT_AT) // (_PROBES + 1), probes)
     # every untested end once the bracket holds few
     few = hi - lo - 1 <= np.where(first, _PROBES_FIRST, _PROBES)
-    if few.any():
-        probes = np.where(few[:, None], lo[:, None] + np.where(first[:, None], _FILL_FIRST, _FILL_LATER), probes)
-    probes = np.sort(np.clip(probes.astype(np.int64), (lo + 1)[:, None], (hi - 1)[:, None]), axis=1)
+    probes = lo[:, None] + np.where(first[:, None], _FILL_FIRST, _FILL_LATER)
+    rest = np.flatnonzero(~few)
+    if rest.size:
+        a, lo, hi, e_lo, e_hi, first = a[rest], lo[rest], hi[rest], e_lo[rest], e_hi[rest], first[rest]
+        la, ha = lo - a, hi - a
+        target = _predicted_reach(la, ha, e_lo, e_hi, tol)
+        # bracketed: spread over a part of it (the log-linear guess is close); else as wide as at first
+        width = np.log(np.maximum(ha, 1) / np.maximum(la, 1))
+        spread = np.where(np.isfinite(e_lo) & np.isfinite(e_hi), np.minimum(_SPREAD, 0.25 * width), _SPREAD)
+        centre = np.where(first, np.maximum(guess[rest], 1.0), target)
+        logs = np.where(first[:, None], _FIRST_LOGS, _LATER_LOGS * spread[:, None])
+        at = np.rint(a[:, None] + centre[:, None] * np.exp(logs))
+        # guaranteed progress: split the bracket evenly
+        split = rnd[rest] >= _ROUNDS_BEFORE_SPLIT
+        if split.any():
+            at = np.where(split[:, None], lo[:, None] + ((hi - lo)[:, None] * _SPLIT_AT) // (_PROBES + 1), at)
+        probes[rest] = at
+    probes = np.sort(np.clip(probes, (lo_all + 1)[:, None], (hi_all - 1)[:, None]), axis=1)
     valid = np.ones(probes.shape, bool)
     valid[:, 1:] = probes[:, 1:] != probes[:, :-1]
     return probes, valid
