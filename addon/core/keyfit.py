@@ -759,18 +759,20 @@ def _greedy(prob: _Problem, keys: np.ndarray, tol: float, min_spacing: float, bo
         err = np.full(probes.shape, np.nan)
         err[rows, cols] = prob.segment_errors(np.where(back, m2 - ends, starts), np.where(back, m2 - starts, ends))
         # the furthest end within tol, then the nearest one beyond tol past it
+        row = np.arange(act.size)
         good = np.where(err <= tol, probes, -1)
         col = np.argmax(good, axis=1)
-        best = good[np.arange(act.size), col]
+        best = good[row, col]
         up = best > lg
-        e_lo[act[up]] = err[up, col[up]]
-        lo[act[up]] = best[up]
-        bad = np.where((err > tol) & (probes > lo[act][:, None]), probes, _BIG)
+        e_lo[act] = np.where(up, err[row, col], e_lo[act])
+        lg = np.where(up, best, lg)
+        lo[act] = lg
+        bad = np.where((err > tol) & (probes > lg[:, None]), probes, _BIG)
         col = np.argmin(bad, axis=1)
-        first_bad = bad[np.arange(act.size), col]
+        first_bad = bad[row, col]
         down = first_bad < hg
-        e_hi[act[down]] = err[down, col[down]]
-        hi[act[down]] = first_bad[down]
+        e_hi[act] = np.where(down, err[row, col], e_hi[act])
+        hi[act] = np.where(down, first_bad, hg)
         rnd[act] += 1
     unfinished |= ~done
     finished = redo & ~unfinished
