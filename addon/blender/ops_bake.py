@@ -180,9 +180,10 @@ def _sparse_keys(target, motion: PathMotion, opts) -> tuple[list[ChannelKeys], l
         def rot_values(t):
             t = np.asarray(t, dtype=float)
             # continuity along the sorted samples, seeded by the F-curve value at the start
-            grid = np.unique(np.concatenate([[f0], t]))
+            ordered = t.size > 0 and t[0] == f0 and bool((t[1:] > t[:-1]).all())  # the check grid: as it is
+            grid = t if ordered else np.unique(np.concatenate([[f0], t]))
             _path, vals = target.rotation_values(target.channel_quaternions(motion.orientation(grid, parameters(grid))))
-            return vals[np.searchsorted(grid, t)]
+            return vals if ordered else vals[np.searchsorted(grid, t)]
 
         def rot_slopes(t):
             # central differences inside, second-order one-sided ones within FD_STEP of the
