@@ -89,16 +89,22 @@ class SampleError:
     ``search``: a cheaper SampleError that agrees to first order in the difference
     (a small-angle form), used only to choose keys; the keys are then checked with
     this one.
+
+    ``moved``: optionally, ``moved(reference (k, N), step (N,), signs (c,)) -> (N,)``,
+    the error of the exact motion moved by ``signs * step`` per channel, as
+    ``against(exact + signs[:, None] * step, reference)`` gives it (to rounding): the
+    float32 room's errors, from the reference alone.
     """
 
     def __init__(self, name: str, reference: Callable[[np.ndarray], np.ndarray],
                  against: Callable[[np.ndarray, np.ndarray], np.ndarray], doc: str = "",
-                 search: SampleError | None = None) -> None:
+                 search: SampleError | None = None, moved: Callable | None = None) -> None:
         self.__name__ = name
         self.__doc__ = doc
         self.reference = reference
         self.against = against
         self.search = search
+        self.moved = moved
 
     def __call__(self, fitted, exact) -> np.ndarray:
         f = np.moveaxis(np.asarray(fitted, dtype=float), -1, 0)
@@ -211,14 +217,8 @@ def _euler_compose(c: np.ndarray, s: np.ndarray, order: str) -> np.ndarray:
 _SMALL_HALF = 1e-3  # |x| up to which the short Taylor series below give cos x and sin x to rounding
 
 
-def _near_quaternions_cm(f: np.ndarray, r: np.ndarray, order: str) -> np.ndarray:
-    """``_euler_quaternions_cm(f)`` from an Euler reference ``r`` (13, n): the exact
-    angles e (rows 4:7) and the cosines and sines of their halves (rows 7:10, 10:13).
-    Where f is near e, cos and sin of f / 2 come by the angle-addition formulas from
-    those of e / 2 and of d = (f - e) / 2, whose series (to d^5 and d^6) are exact to
-    rounding for |d| <= _SMALL_HALF; elsewhere they are computed directly."""
-    d = f - r[4:7]
-    d *= 0.5
+def _small_sin_cos(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """sin d and cos d by their series to d^5 and d^6: exact to rounding for |d| <= _SMALL_HALF."""
     d2 = d * d
     sd = d2 * (-1.0 / 20.0)
     sd += 1.0
@@ -231,6 +231,18 @@ def _near_quaternions_cm(f: np.ndarray, r: np.ndarray, order: str) -> np.ndarray
     cd += 1.0
     cd *= d2 * -0.5
     cd += 1.0  # cos d = 1 - d^2/2 (1 - d^2/12 (1 - d^2/30))
+    return sd, cd
+
+
+def _near_quaternions_cm(f: np.ndarray, r: np.ndarray, order: str) -> np.ndarray:
+    """``_euler_quaternions_cm(f)`` from an Euler reference ``r`` (13, n): the exact
+    angles e (rows 4:7) and the cosines and sines of their halves (rows 7:10, 10:13).
+    Where f is near e, cos and sin of f / 2 come by the angle-addition formulas from
+    those of e / 2 and of d = (f - e) / 2, whose series (to d^5 and d^6) are exact to
+    rounding for |d| <= _SMALL_HALF; elsewhere they are computed directly."""
+    d = f - r[4:7]
+    d *= 0.5
+    sd, cd = _small_sin_cos(d)
     ce, se = r[7:10], r[10:13]
     with np.errstate(invalid="ignore"):  # a non-finite angle: computed directly below
         c = ce * cd
@@ -261,8 +273,22 @@ def euler_angle_error(order: str = "XYZ") -> SampleError:
             return _quaternion_angle_cm(_euler_quaternions_cm(f, order), r[:4])
         return _quaternion_angle_cm(_near_quaternions_cm(f, r, order), r[:4])
 
+    def moved(r: np.ndarray, step: np.ndarray, signs: np.ndarray) -> np.ndarray | None:
+        # every angle moved by +-step: the half-angle changes d = +-step / 2 share cos d and |sin d|
+        d = 0.5 * step
+        if not (np.abs(d) <= _SMALL_HALF).all():
+            return None
+        sd, cd = _small_sin_cos(d)
+        ce, se = r[7:10], r[10:13]
+        sd = signs[:, None] * sd
+        c = ce * cd
+        c -= se * sd
+        s = se * cd
+        s += ce * sd
+        return _quaternion_angle_cm(_euler_compose(c, s, order), r[:4])
+
     return SampleError(f"euler_angle_error_{order}", reference, against, euler_angle_error.__doc__,
-                       _euler_linear_error(order))
+                       _euler_linear_error(order), moved)
 
 
 def _euler_linear_error(order: str) -> SampleError:
@@ -1083,8 +1109,10 @@ def _float32_room(exact: np.ndarray, error: SampleError, ref: np.ndarray) -> np.
     c = exact.shape[0]
     room = np.zeros(exact.shape[1])
     for pattern in (np.ones(c), (-1.0) ** np.arange(c)):
-        moved = exact + pattern[:, None] * step
-        err = np.asarray(error.against(moved, ref), dtype=float)
+        err = None if error.moved is None else error.moved(ref, step, pattern)
+        if err is None:
+            err = error.against(exact + pattern[:, None] * step, ref)
+        err = np.asarray(err, dtype=float)
         if err.shape != room.shape:
             raise ValueError(f"error_fn must return one error per sample, shape {room.shape}; got {err.shape}")
         room = np.maximum(room, np.where(np.isfinite(err), err, np.inf))
