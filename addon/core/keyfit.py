@@ -481,9 +481,10 @@ class _Problem:
         """The same problem checked at the grid samples ``keep`` (a mask that holds every
         candidate), optionally with another error (and its reference there)."""
         pos = np.cumsum(keep) - 1
-        return _Problem(self.grid[keep], self.ref[:, keep] if ref is None else ref, pos[self.cand_grid],
+        at = np.flatnonzero(keep)
+        return _Problem(self.grid[at], np.take(self.ref, at, axis=1) if ref is None else ref, pos[self.cand_grid],
                         self.cand_v, self.cand_s, self.cand_sl, self.error if error is None else error,
-                        self.float32, self.room[keep], self)
+                        self.float32, self.room[at], self)
 
     def _against(self, fitted: np.ndarray, ref: np.ndarray) -> np.ndarray:
         """The error of fitted samples (c, n) against their reference columns (k, n)."""
