@@ -892,8 +892,9 @@ def _predicted_reach(len_lo: np.ndarray, len_hi: np.ndarray, e_lo: np.ndarray, e
     from one; a doubling when the error measured is 0."""
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         lo_len, hi_len = np.maximum(len_lo, 1.0), np.maximum(len_hi, 1.0)
-        frac = (np.log(tol) - np.log(e_lo)) / (np.log(e_hi) - np.log(e_lo))
-        both = np.exp(np.log(lo_len) + np.clip(frac, 0.0, 1.0) * (np.log(hi_len) - np.log(lo_len)))
+        log_lo, log_e_lo = np.log(lo_len), np.log(e_lo)
+        frac = (np.log(tol) - log_e_lo) / (np.log(e_hi) - log_e_lo)
+        both = np.exp(log_lo + np.minimum(np.maximum(frac, 0.0), 1.0) * (np.log(hi_len) - log_lo))
         from_lo = np.where(e_lo > 0, lo_len * (tol / e_lo) ** 0.25, 2.0 * lo_len)
         from_hi = hi_len * (tol / e_hi) ** 0.25
         middle = 0.5 * (lo_len + hi_len)
