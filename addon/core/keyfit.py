@@ -500,9 +500,9 @@ class _Problem:
         start of each segment's run, and the samples' grid indices."""
         gs = self.cand_grid[ia]
         counts = self.cand_grid[ib] - gs + 1
-        starts = np.cumsum(counts) - counts
-        idx = np.arange(int(counts.sum())) + np.repeat(gs - starts, counts)
-        return self._against(self._fitted(ia, ib, counts, idx), np.take(self.ref, idx, axis=1)), starts, idx
+        starts = counts.cumsum() - counts
+        idx = np.arange(int(counts.sum())) + (gs - starts).repeat(counts)
+        return self._against(self._fitted(ia, ib, counts, idx), self.ref.take(idx, axis=1)), starts, idx
 
     def _maxima(self, ia: np.ndarray, ib: np.ndarray, room: bool, bare: bool):
         """Per segment (ia[i], ib[i]): the largest error with the room (when ``room``)
@@ -563,7 +563,7 @@ class _Problem:
         F-curve stores them, and the curve is evaluated exactly from the rounded ones
         (x(u) = t is solved to second order in the rounding)."""
         c = self.cand_v.shape[1]
-        at_a, at_b = np.take(self._at_start, ia, axis=1), np.take(self._at_end, ib, axis=1)
+        at_a, at_b = self._at_start.take(ia, axis=1), self._at_end.take(ib, axis=1)
         ta, tb = at_a[0], at_b[0]
         h3 = (tb - ta) / 3.0
         c1 = at_a[2:2 + c] + at_a[2 + 2 * c:] * h3
@@ -585,8 +585,8 @@ class _Problem:
         coef[1] = 3.0 * (c0 - 2.0 * c1 + c2)
         coef[2] = 3.0 * (c1 - c0)
         coef[3] = c0
-        rep = np.repeat(per if self.float32 else np.delete(per, [2, 3], axis=0), counts, axis=1)
-        u = np.take(self.grid, idx)
+        rep = (per if self.float32 else np.delete(per, [2, 3], axis=0)).repeat(counts, axis=1)
+        u = self.grid.take(idx)
         u -= rep[0]
         u /= rep[1]
         if self.float32:
@@ -597,7 +597,8 @@ class _Problem:
             w *= u
             w *= 3.0
             u -= w
-        np.clip(u, 0.0, 1.0, out=u)
+        np.maximum(u, 0.0, out=u)
+        np.minimum(u, 1.0, out=u)
         coef = rep[-4 * c:].reshape(4, c, -1)
         out = coef[0]
         for k in coef[1:]:
@@ -734,6 +735,7 @@ def _greedy(prob: _Problem, keys: np.ndarray, tol: float, min_spacing: float, bo
         e_lo[s] = e_hi[s] = np.nan
         rnd[s] = 0
 
+    block_of = np.arange(2 * nb) % nb  # the block of each search
     live = np.concatenate([redo, redo & both]) & (a < goal)
     done |= ~live[:nb] & ~live[nb:]  # an empty block (start == end)
     begin(np.flatnonzero(live))
@@ -771,7 +773,7 @@ def _greedy(prob: _Problem, keys: np.ndarray, tol: float, min_spacing: float, bo
             stuck = blk[~met & ((count[blk] >= limit) | (count[blk + nb] >= limit))]
             unfinished[stuck] = True
             done[stuck] = True
-            live &= np.tile(~done, 2) & (a < goal)
+            live &= ~done[block_of] & (a < goal)
             going = closed[live[closed]]
             begin(going)
             act = np.flatnonzero(live)
@@ -779,7 +781,7 @@ def _greedy(prob: _Problem, keys: np.ndarray, tol: float, min_spacing: float, bo
                 break
         ag, lg, hg = a[act], lo[act], hi[act]
         probes, valid = _probes(rnd[act], ag, lg, hg, e_lo[act], e_hi[act], guess[act], tol)
-        rows, cols = np.nonzero(valid)
+        rows, cols = valid.nonzero()
         ends = probes[rows, cols]
         starts = ag[rows]
         back = act[rows] >= nb
@@ -788,14 +790,14 @@ def _greedy(prob: _Problem, keys: np.ndarray, tol: float, min_spacing: float, bo
         # the furthest end within tol, then the nearest one beyond tol past it
         row = np.arange(act.size)
         good = np.where(err <= tol, probes, -1)
-        col = np.argmax(good, axis=1)
+        col = good.argmax(axis=1)
         best = good[row, col]
         up = best > lg
         e_lo[act] = np.where(up, err[row, col], e_lo[act])
         lg = np.where(up, best, lg)
         lo[act] = lg
         bad = np.where((err > tol) & (probes > lg[:, None]), probes, _BIG)
-        col = np.argmin(bad, axis=1)
+        col = bad.argmin(axis=1)
         first_bad = bad[row, col]
         down = first_bad < hg
         e_hi[act] = np.where(down, err[row, col], e_hi[act])
@@ -871,7 +873,8 @@ def _probes(rnd: np.ndarray, a: np.ndarray, lo: np.ndarray, hi: np.ndarray, e_lo
         if split.any():
             at = np.where(split[:, None], lo[:, None] + ((hi - lo)[:, None] * _SPLIT_AT) // (_PROBES + 1), at)
         probes[rest] = at
-    probes = np.sort(np.clip(probes, (lo_all + 1)[:, None], (hi_all - 1)[:, None]), axis=1)
+    probes = np.minimum(np.maximum(probes, (lo_all + 1)[:, None]), (hi_all - 1)[:, None])
+    probes.sort(axis=1)
     valid = np.ones(probes.shape, bool)
     valid[:, 1:] = probes[:, 1:] != probes[:, :-1]
     return probes, valid
