@@ -735,7 +735,8 @@ def _greedy(prob: _Problem, keys: np.ndarray, tol: float, min_spacing: float, bo
         e_lo[s] = e_hi[s] = np.nan
         rnd[s] = 0
 
-    block_of = np.arange(2 * nb) % nb  # the block of each search
+    blocks = np.arange(nb)
+    block_of = np.concatenate([blocks, blocks])  # the block of each search
     live = np.concatenate([redo, redo & both]) & (a < goal)
     done |= ~live[:nb] & ~live[nb:]  # an empty block (start == end)
     begin(np.flatnonzero(live))
@@ -757,22 +758,25 @@ def _greedy(prob: _Problem, keys: np.ndarray, tol: float, min_spacing: float, bo
             f, bk = closed[ahead], closed[~ahead] - nb
             fwd[f, count[f]] = nxt[ahead]
             bwd[bk, count[bk + nb]] = m2 - nxt[~ahead]
-            # where the two meet: the least i + j with F_i >= B_j, among pairs with a new key
-            blk = np.unique(closed % nb)
-            p, q = count[blk], count[blk + nb]
-            j_star = (bwd[blk] > fwd[blk, p][:, None]).sum(axis=1)  # the first B_j <= F_p
-            i_star = (fwd[blk] < bwd[blk, q][:, None]).sum(axis=1)  # the first F_i >= B_q
-            by_f = np.where(j_star <= q, p + j_star, _BIG)
-            by_b = np.where(i_star <= p, i_star + q, _BIG)
-            met = np.minimum(by_f, by_b) < _BIG
-            pick_f = by_f <= by_b
-            mb = blk[met]
-            cut_i[mb] = np.where(pick_f, p, i_star)[met]
-            cut_j[mb] = np.where(pick_f, j_star, q)[met]
-            done[mb] = True
-            stuck = blk[~met & ((count[blk] >= limit) | (count[blk + nb] >= limit))]
-            unfinished[stuck] = True
-            done[stuck] = True
+            # where the two meet (some F_i >= B_j: then the last keys cross, F_p >= B_q): the least
+            # i + j with F_i >= B_j, among the pairs with a new key (the older ones did not cross)
+            p, q = count[:nb], count[nb:]
+            met = ~done & (fwd[blocks, p] >= bwd[blocks, q])
+            if met.any():
+                blk = met.nonzero()[0]
+                p, q = p[blk], q[blk]
+                j_star = (bwd[blk] > fwd[blk, p][:, None]).sum(axis=1)  # the first B_j <= F_p
+                i_star = (fwd[blk] < bwd[blk, q][:, None]).sum(axis=1)  # the first F_i >= B_q
+                by_f = np.where(j_star <= q, p + j_star, _BIG)
+                by_b = np.where(i_star <= p, i_star + q, _BIG)
+                pick_f = by_f <= by_b
+                cut_i[blk] = np.where(pick_f, p, i_star)
+                cut_j[blk] = np.where(pick_f, j_star, q)
+                done[blk] = True
+            if count.max() >= limit:
+                stuck = ~done & ((count[:nb] >= limit) | (count[nb:] >= limit))
+                unfinished[stuck] = True
+                done[stuck] = True
             live &= ~done[block_of] & (a < goal)
             going = closed[live[closed]]
             begin(going)
