@@ -9,10 +9,11 @@ a segment's error depends only on its two end keys. The fitter
 1. splits every segment that is too far off, all at once per round, measuring at the
    candidate key times only (a cheap first partition: the local key spacing);
 2. then, in blocks of 32 keys of that partition side by side, places each next key at
-   the furthest candidate whose segment stays within tol (rounds of several trial ends
-   per block, led by the 4th-power growth of the error with the spacing, vectorized
-   over the blocks), checked on a sub-grid of 2 samples per frame: the fewest keys
-   when shortening a segment never raises its error, within about one key per block;
+   the furthest candidate whose segment stays within tol, from both ends of each block
+   at once, joined where the two meet (rounds of several trial ends per search, led by
+   the 4th-power growth of the error with the spacing, vectorized over the searches),
+   checked on a sub-grid of 2 samples per frame: the fewest keys when shortening a
+   segment never raises its error, within about one key per block;
 3. checks every segment on the full check grid, once; a segment that fails there (its
    error peaks between the sub-grid's samples) is fitted again on the full grid with
    the next ones, and a last refine and merge pass catches any segment left over.
@@ -22,7 +23,9 @@ a segment's error depends only on its two end keys. The fitter
    a dense one.
 
 The exact motion is evaluated once, on the check grid; error functions that are
-``SampleError``s prepare their side of it once (an Euler error its quaternions).
+``SampleError``s prepare their side of it once (an Euler error its quaternions, and the
+cosines and sines of its half angles, from which those of fitted angles near them
+follow by angle addition).
 
 Errors are measured on the keys and handles rounded to float32, as an F-curve stores
 them, plus a per-sample room for Blender's own float32 arithmetic.
@@ -52,8 +55,8 @@ ErrorFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 _MAX_ROUNDS = 200
 _BLOCK = 32  # keys of the first partition per block in the sweep: larger is closer to optimal (more rounds)
 _PROBES = 8  # segment ends tried per start in one round of the search
-_PROBES_FIRST = 12  # in its first round
-_SPREAD = 0.4  # first round: ends from exp(-s) to exp(s) times the predicted reach
+_PROBES_FIRST = 8  # in its first round
+_SPREAD = 0.3  # first round: ends from exp(-s) to exp(s) times the predicted reach
 _FIRST_REACH = 1.4  # the first reach of a block, predicted: this times its mean coarse segment
 _ROUNDS_BEFORE_SPLIT = 4  # rounds led by the prediction; then the bracket is split evenly
 _SEARCH_SPF = 2  # samples per frame (at least) of the grid the search checks; the full grid checks the result
@@ -86,16 +89,22 @@ class SampleError:
     ``search``: a cheaper SampleError that agrees to first order in the difference
     (a small-angle form), used only to choose keys; the keys are then checked with
     this one.
+
+    ``moved``: optionally, ``moved(reference (k, N), step (N,), signs (c,)) -> (N,)``,
+    the error of the exact motion moved by ``signs * step`` per channel, as
+    ``against(exact + signs[:, None] * step, reference)`` gives it (to rounding): the
+    float32 room's errors, from the reference alone.
     """
 
     def __init__(self, name: str, reference: Callable[[np.ndarray], np.ndarray],
                  against: Callable[[np.ndarray, np.ndarray], np.ndarray], doc: str = "",
-                 search: SampleError | None = None) -> None:
+                 search: SampleError | None = None, moved: Callable | None = None) -> None:
         self.__name__ = name
         self.__doc__ = doc
         self.reference = reference
         self.against = against
         self.search = search
+        self.moved = moved
 
     def __call__(self, fitted, exact) -> np.ndarray:
         f = np.moveaxis(np.asarray(fitted, dtype=float), -1, 0)
@@ -186,18 +195,65 @@ quaternion_angle_error = SampleError(
 def _euler_quaternions_cm(e: np.ndarray, order: str) -> np.ndarray:
     """Unit quaternions (4, ...) of channel-major Euler angles (3, ...) (radians, x y z
     rows) in Blender ``order`` (first letter applied first): q = q_k q_j q_i in closed form."""
+    half = 0.5 * e
+    return _euler_compose(np.cos(half), np.sin(half), order)
+
+
+def _euler_compose(c: np.ndarray, s: np.ndarray, order: str) -> np.ndarray:
+    """The quaternions (4, ...) of Euler angles given by the cosines and sines (3, ...)
+    of their halves (x y z rows), Blender ``order``: q = q_k q_j q_i."""
     i, j, k = ("XYZ".index(a) for a in order)
     par = 1.0 if order in ("XYZ", "YZX", "ZXY") else -1.0  # e_i x e_j = par e_k
-    half = 0.5 * e
-    c, s = np.cos(half), np.sin(half)
     ci, cj, ck, si, sj, sk = c[i], c[j], c[k], s[i], s[j], s[k]
     pw, p_i, pj, pk = cj * ci, cj * si, sj * ci, -par * (sj * si)  # q_j q_i
-    q = np.empty((4,) + e.shape[1:])
+    q = np.empty((4,) + c.shape[1:])
     q[0] = ck * pw - sk * pk
     q[1 + i] = ck * p_i - par * (sk * pj)
     q[1 + j] = ck * pj + par * (sk * p_i)
     q[1 + k] = ck * pk + sk * pw
     return q
+
+
+_SMALL_HALF = 1e-3  # |x| up to which the short Taylor series below give cos x and sin x to rounding
+
+
+def _small_sin_cos(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """sin d and cos d by their series to d^5 and d^6: exact to rounding for |d| <= _SMALL_HALF."""
+    d2 = d * d
+    sd = d2 * (-1.0 / 20.0)
+    sd += 1.0
+    sd *= d2 * (-1.0 / 6.0)
+    sd += 1.0
+    sd *= d  # sin d = d (1 - d^2/6 (1 - d^2/20))
+    cd = d2 * (-1.0 / 30.0)
+    cd += 1.0
+    cd *= d2 * (-1.0 / 12.0)
+    cd += 1.0
+    cd *= d2 * -0.5
+    cd += 1.0  # cos d = 1 - d^2/2 (1 - d^2/12 (1 - d^2/30))
+    return sd, cd
+
+
+def _near_quaternions_cm(f: np.ndarray, r: np.ndarray, order: str) -> np.ndarray:
+    """``_euler_quaternions_cm(f)`` from an Euler reference ``r`` (13, n): the exact
+    angles e (rows 4:7) and the cosines and sines of their halves (rows 7:10, 10:13).
+    Where f is near e, cos and sin of f / 2 come by the angle-addition formulas from
+    those of e / 2 and of d = (f - e) / 2, whose series (to d^5 and d^6) are exact to
+    rounding for |d| <= _SMALL_HALF; elsewhere they are computed directly."""
+    d = f - r[4:7]
+    d *= 0.5
+    sd, cd = _small_sin_cos(d)
+    ce, se = r[7:10], r[10:13]
+    with np.errstate(invalid="ignore"):  # a non-finite angle: computed directly below
+        c = ce * cd
+        c -= se * sd
+        s = se * cd
+        s += ce * sd
+    far = np.flatnonzero(~(np.abs(d) <= _SMALL_HALF).all(axis=0))
+    if far.size:
+        half = 0.5 * f[:, far]
+        c[:, far], s[:, far] = np.cos(half), np.sin(half)
+    return _euler_compose(c, s, order)
 
 
 def euler_angle_error(order: str = "XYZ") -> SampleError:
@@ -207,13 +263,32 @@ def euler_angle_error(order: str = "XYZ") -> SampleError:
         raise ValueError(f"order must be one of {EULER_ORDERS} (Blender's Euler rotation modes), got {order!r}")
 
     def reference(e: np.ndarray) -> np.ndarray:
-        return _euler_quaternions_cm(e, order)
+        # the quaternions of e, then e and the cosines and sines of its halves (for fitted angles near e)
+        half = 0.5 * e
+        c, s = np.cos(half), np.sin(half)
+        return np.concatenate([_euler_compose(c, s, order), e, c, s])
 
     def against(f: np.ndarray, r: np.ndarray) -> np.ndarray:
-        return _quaternion_angle_cm(_euler_quaternions_cm(f, order), r)
+        if f.ndim != 2:
+            return _quaternion_angle_cm(_euler_quaternions_cm(f, order), r[:4])
+        return _quaternion_angle_cm(_near_quaternions_cm(f, r, order), r[:4])
+
+    def moved(r: np.ndarray, step: np.ndarray, signs: np.ndarray) -> np.ndarray | None:
+        # every angle moved by +-step: the half-angle changes d = +-step / 2 share cos d and |sin d|
+        d = 0.5 * step
+        if not (np.abs(d) <= _SMALL_HALF).all():
+            return None
+        sd, cd = _small_sin_cos(d)
+        ce, se = r[7:10], r[10:13]
+        sd = signs[:, None] * sd
+        c = ce * cd
+        c -= se * sd
+        s = se * cd
+        s += ce * sd
+        return _quaternion_angle_cm(_euler_compose(c, s, order), r[:4])
 
     return SampleError(f"euler_angle_error_{order}", reference, against, euler_angle_error.__doc__,
-                       _euler_linear_error(order))
+                       _euler_linear_error(order), moved)
 
 
 def _euler_linear_error(order: str) -> SampleError:
@@ -378,9 +453,9 @@ class _Problem:
     ``SampleError.reference`` on the grid) is computed once."""
 
     def __init__(self, grid, ref, cand_grid, cand_v, slopes, slopes_left, error: SampleError, float32: bool,
-                 room: np.ndarray):
+                 room: np.ndarray, same_keys: _Problem | None = None):
         self.grid = grid  # (N,) frames
-        self.ref = ref  # (k, N) the error's reference of the exact motion
+        self.ref = np.ascontiguousarray(ref)  # (k, N) the error's reference of the exact motion (rows contiguous)
         self.cand_grid = cand_grid  # grid index of each candidate key time
         self.cand_t = grid[cand_grid]
         self.cand_v = cand_v  # (nC, c) exact values at the candidates
@@ -389,30 +464,81 @@ class _Problem:
         self.error = error
         self.float32 = float32
         self.room = room  # (N,) error allowance added to each sample's error (float32 arithmetic)
-        if float32:  # keys as an F-curve stores them
-            self.cand_v32, self.cand_t32 = _f32(cand_v), _f32(self.cand_t)
+        if same_keys is not None:  # a subset: the same candidates
+            self.cand_v32, self.cand_t32 = same_keys.cand_v32, same_keys.cand_t32
+            self._at_start, self._at_end = same_keys._at_start, same_keys._at_end
+            return
+        self.cand_v32, self.cand_t32 = (_f32(cand_v), _f32(self.cand_t)) if float32 else (cand_v, self.cand_t)
+        # what a segment needs of its start and of its end key, channel-major (one gather each):
+        # time, its float32, the value, its float32, the slope (outgoing at the start, incoming at the end)
+        # (keys as an F-curve stores them in float32; without float32 the same as the exact ones)
+        t32, v32 = self.cand_t32, self.cand_v32
+        self._at_start = np.ascontiguousarray(np.vstack([self.cand_t, t32, cand_v.T, v32.T, slopes.T]))
+        self._at_end = self._at_start if slopes_left is slopes else np.ascontiguousarray(
+            np.vstack([self.cand_t, t32, cand_v.T, v32.T, slopes_left.T]))
 
     def subset(self, keep: np.ndarray, error: SampleError | None = None, ref: np.ndarray | None = None) -> _Problem:
         """The same problem checked at the grid samples ``keep`` (a mask that holds every
         candidate), optionally with another error (and its reference there)."""
         pos = np.cumsum(keep) - 1
-        return _Problem(self.grid[keep], self.ref[:, keep] if ref is None else ref, pos[self.cand_grid],
+        at = np.flatnonzero(keep)
+        return _Problem(self.grid[at], np.take(self.ref, at, axis=1) if ref is None else ref, pos[self.cand_grid],
                         self.cand_v, self.cand_s, self.cand_sl, self.error if error is None else error,
-                        self.float32, self.room[keep])
+                        self.float32, self.room[at], self)
+
+    def _against(self, fitted: np.ndarray, ref: np.ndarray) -> np.ndarray:
+        """The error of fitted samples (c, n) against their reference columns (k, n)."""
+        err = np.asarray(self.error.against(fitted, ref), dtype=float)
+        if err.shape != fitted.shape[1:]:
+            raise ValueError(f"error_fn must return one error per sample, shape {fitted.shape[1:]}; got {err.shape}")
+        if not np.isfinite(err).all():
+            err[~np.isfinite(err)] = np.inf
+        return err
 
     def _sample_errors(self, ia: np.ndarray, ib: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Error at every grid sample of each segment (ia[i], ib[i]), concatenated; the
         start of each segment's run, and the samples' grid indices."""
         gs = self.cand_grid[ia]
         counts = self.cand_grid[ib] - gs + 1
-        starts = np.cumsum(counts) - counts
-        idx = np.arange(int(counts.sum())) + np.repeat(gs - starts, counts)
-        fitted = self._fitted(ia, ib, counts, idx)
-        err = np.asarray(self.error.against(fitted, np.take(self.ref, idx, axis=1)), dtype=float)
-        if err.shape != idx.shape:
-            raise ValueError(f"error_fn must return one error per sample, shape {idx.shape}; got {err.shape}")
-        err[~np.isfinite(err)] = np.inf
-        return err, starts, idx
+        starts = counts.cumsum() - counts
+        idx = np.arange(int(counts.sum())) + (gs - starts).repeat(counts)
+        return self._against(self._fitted(ia, ib, counts, idx), self.ref.take(idx, axis=1)), starts, idx
+
+    def _maxima(self, ia: np.ndarray, ib: np.ndarray, room: bool, bare: bool):
+        """Per segment (ia[i], ib[i]): the largest error with the room (when ``room``)
+        and without it (when ``bare``), else None.
+
+        A chain of segments (each starting where the one before ends, as the keys of a
+        fit) is measured on its grid samples once each, each by the segment it starts
+        or lies in (the reference and room rows used in place, not gathered), and the
+        samples at its inner keys again by the segment they end: the same errors."""
+        if ia.size < 2 or not np.array_equal(ia[1:], ib[:-1]):
+            err, starts, idx = self._sample_errors(ia, ib)
+            out_bare = np.maximum.reduceat(err, starts) if bare else None
+            if not room:
+                return None, out_bare
+            err += self.room[idx]
+            return np.maximum.reduceat(err, starts), out_bare
+        gs, ge = self.cand_grid[ia], self.cand_grid[ib]
+        g0, g1 = int(gs[0]), int(ge[-1]) + 1
+        counts = ge - gs
+        counts[-1] += 1
+        err = self._against(self._fitted(ia, ib, counts, np.arange(g0, g1)), self.ref[:, g0:g1])
+        inner = ge[:-1]
+        err_end = self._against(self._fitted(ia[:-1], ib[:-1], np.ones(inner.size, np.int64), inner),
+                                np.take(self.ref, inner, axis=1))
+        starts = gs - g0
+        out_bare = None
+        if bare:
+            out_bare = np.maximum.reduceat(err, starts)
+            np.maximum(out_bare[:-1], err_end, out=out_bare[:-1])
+        if not room:
+            return None, out_bare
+        err += self.room[g0:g1]
+        err_end += self.room[inner]
+        out = np.maximum.reduceat(err, starts)
+        np.maximum(out[:-1], err_end, out=out[:-1])
+        return out, out_bare
 
     def segment_errors(self, ia: np.ndarray, ib: np.ndarray, room: bool = True) -> np.ndarray:
         """Max error over the grid samples in [cand_t[ia], cand_t[ib]] for each pair
@@ -420,19 +546,14 @@ class _Problem:
         sample's error counts with its allowance for Blender's float32 arithmetic."""
         if ia.size == 0:
             return np.zeros(0)
-        err, starts, idx = self._sample_errors(ia, ib)
-        if room:
-            err += self.room[idx]
-        return np.maximum.reduceat(err, starts)
+        with_room, bare = self._maxima(ia, ib, room, not room)
+        return with_room if room else bare
 
     def segment_errors_both(self, ia: np.ndarray, ib: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(with the room, without it): ``segment_errors`` both ways in one pass."""
         if ia.size == 0:
             return np.zeros(0), np.zeros(0)
-        err, starts, idx = self._sample_errors(ia, ib)
-        bare = np.maximum.reduceat(err, starts)
-        err += self.room[idx]
-        return np.maximum.reduceat(err, starts), bare
+        return self._maxima(ia, ib, True, True)
 
     def _fitted(self, ia: np.ndarray, ib: np.ndarray, counts: np.ndarray, idx: np.ndarray) -> np.ndarray:
         """The Bezier segments (ia, ib) (handles at 1/3 spacing) at their grid samples
@@ -441,40 +562,48 @@ class _Problem:
         With ``float32``, key and handle coordinates are rounded to float32 first, as an
         F-curve stores them, and the curve is evaluated exactly from the rounded ones
         (x(u) = t is solved to second order in the rounding)."""
-        ta, tb = self.cand_t[ia], self.cand_t[ib]
+        c = self.cand_v.shape[1]
+        at_a, at_b = self._at_start.take(ia, axis=1), self._at_end.take(ib, axis=1)
+        ta, tb = at_a[0], at_b[0]
         h3 = (tb - ta) / 3.0
-        c0, c3 = self.cand_v[ia], self.cand_v[ib]
-        c1 = c0 + self.cand_s[ia] * h3[:, None]
-        c2 = c3 - self.cand_sl[ib] * h3[:, None]
-        t = self.grid[idx]
+        c1 = at_a[2:2 + c] + at_a[2 + 2 * c:] * h3
+        c2 = at_b[2:2 + c] - at_b[2 + 2 * c:] * h3
+        per = np.empty((4 + 4 * c, ia.size))  # per segment: x0, span, d1, d2, then the monomial coefficients
         if self.float32:
-            c0, c1, c2, c3 = self.cand_v32[ia], _f32(c1), _f32(c2), self.cand_v32[ib]
-            x0, x3 = self.cand_t32[ia], self.cand_t32[ib]
+            c0, c1, c2, c3 = at_a[2 + c:2 + 2 * c], _f32(c1), _f32(c2), at_b[2 + c:2 + 2 * c]
+            x0, x3 = at_a[1], at_b[1]
             span = x3 - x0
-            d1 = (_f32(ta + h3) - x0 - span / 3.0) / span  # handle offsets from 1/3 spacing, relative
-            d2 = (_f32(tb - h3) - x3 + span / 3.0) / span
-            per = np.repeat(np.stack([x0, span, d1, d2]), counts, axis=1)
-            u = t - per[0]
-            u /= per[1]
+            per[0], per[1] = x0, span
+            per[2] = (_f32(ta + h3) - x0 - span / 3.0) / span  # handle offsets from 1/3 spacing, relative
+            per[3] = (_f32(tb - h3) - x3 + span / 3.0) / span
+        else:
+            c0, c3 = at_a[2:2 + c], at_b[2:2 + c]
+            per[0], per[1] = ta, tb - ta
+        # monomial coefficients in u per segment (channel-major), then Horner per sample
+        coef = per[4:].reshape(4, c, ia.size)
+        coef[0] = c3 - c0 + 3.0 * (c1 - c2)
+        coef[1] = 3.0 * (c0 - 2.0 * c1 + c2)
+        coef[2] = 3.0 * (c1 - c0)
+        coef[3] = c0
+        rep = (per if self.float32 else np.delete(per, [2, 3], axis=0)).repeat(counts, axis=1)
+        u = self.grid.take(idx)
+        u -= rep[0]
+        u /= rep[1]
+        if self.float32:
             v = 1.0 - u
-            w = v * per[2]
-            w += u * per[3]
+            w = v * rep[2]
+            w += u * rep[3]
             w *= v
             w *= u
             w *= 3.0
             u -= w
-        else:
-            per = np.repeat(np.stack([ta, tb - ta]), counts, axis=1)
-            u = t - per[0]
-            u /= per[1]
-        np.clip(u, 0.0, 1.0, out=u)
-        # monomial coefficients in u per segment (channel-major), then Horner per sample
-        coef = np.stack([c3 - c0 + 3.0 * (c1 - c2), 3.0 * (c0 - 2.0 * c1 + c2), 3.0 * (c1 - c0), c0]).transpose(0, 2, 1)
-        coef = np.repeat(coef, counts, axis=2)  # (4, c, n)
+        np.maximum(u, 0.0, out=u)
+        np.minimum(u, 1.0, out=u)
+        coef = rep[-4 * c:].reshape(4, c, -1)
         out = coef[0]
-        for c in coef[1:]:
+        for k in coef[1:]:
             out *= u
-            out += c
+            out += k
         return out
 
 
@@ -541,98 +670,226 @@ def _sweep(prob: _Problem, keys: np.ndarray, tol: float, min_spacing: float, bou
 
     ``bounds`` are increasing positions in ``keys`` (first 0, last keys.size - 1)
     that cut it into blocks; the keys at the bounds stay. Each block flagged in
-    ``redo`` gets new inner keys: from its start, the next key is the furthest
-    candidate whose segment is within tol (``_reach``); other blocks keep theirs.
-    That is the fewest keys for the block when a segment within tol stays within tol
-    when shortened."""
-    cand_t = prob.cand_t
-    eps = 1e-9 * max(1.0, float(np.abs(cand_t).max()))
-    start, end = keys[bounds[:-1]], keys[bounds[1:]]
-    # predicted reach (candidate indices): the mean segment of the block, then the last one found
-    guess = _FIRST_REACH * np.maximum((end - start) / np.diff(bounds), 1.0)
-    block = int(np.diff(bounds)[redo].max(initial=1))
+    ``redo`` gets new inner keys, the fewest for the block when a segment within tol
+    stays within tol when shortened (``_greedy``: from both ends of the block at once,
+    joined where they meet); other blocks keep theirs."""
+    start = keys[bounds[:-1]]
     owner = np.clip(np.searchsorted(start, keys, side="right") - 1, 0, start.size - 1)
-    kept = keys[~redo[owner]]
-    pos = start.copy()
-    found = [start, kept, keys[-1:]]
-    active = np.flatnonzero(redo & (pos < end))
-    for _ in range(4 * block + 8):
-        if active.size == 0:
-            break
-        a, b_end = pos[active], end[active]
-        step_min = np.minimum(np.searchsorted(cand_t, cand_t[a] + min_spacing - eps, side="left"), b_end)
-        lo = _reach(prob, a, step_min, b_end, guess[active], tol)
-        # a key closer than min_spacing before the block end is not allowed: step back
-        last = np.searchsorted(cand_t, cand_t[b_end] - min_spacing + eps, side="right") - 1
-        nxt = np.where(lo >= b_end, b_end, np.minimum(lo, last))
-        nxt = np.where(nxt < step_min, b_end, nxt)
-        guess[active] = np.maximum(lo - a, 1)
-        pos[active] = nxt
-        found.append(nxt)
-        active = active[nxt < b_end]
-    if active.size:  # not converged (error far from monotone in the spacing): keep the old keys there
-        unfinished = np.zeros(start.size, bool)
-        unfinished[active] = True
-        found.append(keys[unfinished[owner] & (keys > pos[owner])])
+    new, unfinished = _greedy(prob, keys, tol, min_spacing, bounds, redo, True)
+    # not converged (error far from monotone in the spacing): keep the old keys there
+    found = [start, keys[~redo[owner] | unfinished[owner]], keys[-1:], new]
     return np.unique(np.concatenate(found))
 
 
-def _reach(prob: _Problem, a: np.ndarray, lo: np.ndarray, b_end: np.ndarray, guess: np.ndarray,
-           tol: float) -> np.ndarray:
-    """For starts ``a`` (m,) (candidate indices), the furthest b in (lo, b_end] with
-    E(a, b) <= tol, or ``lo`` (the shortest step allowed) when there is none.
+def _greedy(prob: _Problem, keys: np.ndarray, tol: float, min_spacing: float, bounds: np.ndarray,
+            redo: np.ndarray, both: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The greedy of ``_sweep`` in the blocks flagged in ``redo``: the inner keys
+    found there, and the blocks not finished (whose keys are not among them).
 
-    Rounds of segment ends per start, all starts at once: the first spread around
-    ``guess`` (a predicted reach, in candidate indices), the next around where the
-    measured errors put tol (E grows about as the 4th power of the spacing), every
-    untested end once the bracket holds few. Exact when E grows with b; otherwise
-    some b with E(a, b) <= tol < E(a, b + 1)."""
-    lo = lo.copy()
-    hi = b_end + 1  # beyond tol (b_end + 1: past the block end)
-    e_lo = np.full(a.size, np.nan)  # measured errors at lo and hi (NaN: not measured)
-    e_hi = np.full(a.size, np.nan)
-    first = np.exp(np.linspace(-_SPREAD, _SPREAD, _PROBES_FIRST))
-    later = np.linspace(-1.0, 1.0, _PROBES)
-    big = np.iinfo(np.int64).max
-    for r in range(_MAX_ROUNDS):
-        g = np.flatnonzero(hi - lo > 1)
-        if g.size == 0:
+    From the start of each block the next key is the furthest candidate whose
+    segment is within tol; with ``both``, at the same time from its end the next key
+    back is the furthest one back. Under monotone errors the i-th key forward F_i is
+    the furthest any i keys reach and the j-th back B_j the furthest back from which
+    j keys reach the end, so the fewest segments are the least i + j with F_i >= B_j:
+    keys F_0 .. F_(i-1), B_j .. B_0, in about half the steps. The join (F_(i-1), B_j)
+    is a shortening of (F_(i-1), F_i); it is checked, and where it fails (the error
+    not monotone there), so is (F_i, B_(j-1)) (as many keys); where both fail, the
+    greedy forward fills (F_(i-1), B_(j-1)).
+
+    The search for each next key (``_probes``: rounds of trial ends, all searches at
+    once) runs per search: one whose key is found starts the search for its next one
+    in the next round, without waiting for the others. A backward search runs forward
+    in a mirrored copy of the candidate times (index x -> 2n - 1 - x)."""
+    cand_t = prob.cand_t
+    n = cand_t.size
+    eps = 1e-9 * max(1.0, float(np.abs(cand_t).max()))
+    start, end = keys[bounds[:-1]], keys[bounds[1:]]
+    nb = start.size
+    block = int(np.diff(bounds)[redo].max(initial=1))
+    limit = 4 * block + 8  # keys per search at most (then the old keys stay in that block)
+    m2 = 2 * n - 1
+    times = np.concatenate([cand_t, (2.0 * float(np.abs(cand_t).max()) + 2.0 * min_spacing + 1.0) - cand_t[::-1]])
+    # searches 0 .. nb - 1 forward from the block starts, nb .. 2 nb - 1 back from the ends (mirrored)
+    a = np.concatenate([start, m2 - end])
+    goal = np.concatenate([end, m2 - start])
+    # predicted reach (candidate indices): the mean segment of the block, then the last one found
+    guess = np.tile(_FIRST_REACH * np.maximum((end - start) / np.diff(bounds), 1.0), 2)
+    last = np.searchsorted(times, times[goal] - min_spacing + eps, side="right") - 1  # the last key before the goal
+    # the search state: the bracket lo (within tol, or the shortest step) < hi (beyond tol, or past the
+    # goal) with the errors measured there (NaN: not), its round, the keys placed
+    lo, hi, step_min = np.zeros_like(a), np.zeros_like(a), np.zeros_like(a)
+    e_lo, e_hi = np.full(a.size, np.nan), np.full(a.size, np.nan)
+    rnd = np.zeros(a.size, np.int64)
+    count = np.zeros(a.size, np.int64)
+    # the keys found per block, forward (unused: n, after every key) and back (unused: -1, before every key)
+    fwd = np.full((nb, limit + 1), n, np.int64)
+    bwd = np.full((nb, limit + 1), -1, np.int64)
+    fwd[:, 0], bwd[:, 0] = start, end
+    done = ~redo  # blocks finished (or not redone)
+    unfinished = np.zeros(nb, bool)
+    cut_i, cut_j = np.zeros(nb, np.int64), np.zeros(nb, np.int64)  # the join: F_(i-1) to B_j
+
+    def begin(s: np.ndarray) -> None:
+        step_min[s] = np.minimum(np.searchsorted(times, times[a[s]] + min_spacing - eps, side="left"), goal[s])
+        lo[s], hi[s] = step_min[s], goal[s] + 1
+        e_lo[s] = e_hi[s] = np.nan
+        rnd[s] = 0
+
+    blocks = np.arange(nb)
+    block_of = np.concatenate([blocks, blocks])  # the block of each search
+    live = np.concatenate([redo, redo & both]) & (a < goal)
+    done |= ~live[:nb] & ~live[nb:]  # an empty block (start == end)
+    begin(np.flatnonzero(live))
+    for _ in range(limit * _MAX_ROUNDS):
+        act = np.flatnonzero(live)
+        if act.size == 0:
             break
-        ag, lg, hg = a[g], lo[g], hi[g]
-        k = _PROBES_FIRST if r == 0 else _PROBES
-        if r == 0:
-            probes = np.rint(ag[:, None] + np.maximum(guess[g], 1.0)[:, None] * first)
-        elif r < _ROUNDS_BEFORE_SPLIT:
-            target = _predicted_reach(lg - ag, hg - ag, e_lo[g], e_hi[g], tol)
-            # bracketed: spread over a part of it (the log-linear guess is close); else as wide as at first
-            width = np.log(np.maximum(hg - ag, 1) / np.maximum(lg - ag, 1))
-            spread = np.where(np.isfinite(e_lo[g]) & np.isfinite(e_hi[g]), np.minimum(_SPREAD, 0.25 * width), _SPREAD)
-            probes = np.rint(ag[:, None] + target[:, None] * np.exp(later * spread[:, None]))
-        else:  # guaranteed progress: split the bracket evenly
-            probes = lg[:, None] + ((hg - lg)[:, None] * np.arange(1, k + 1)) // (k + 1)
-        probes = probes.astype(np.int64)
-        few = hg - lg - 1 <= k
-        probes[few] = lg[few, None] + np.arange(1, k + 1)
-        probes = np.sort(np.clip(probes, (lg + 1)[:, None], (hg - 1)[:, None]), axis=1)
-        valid = np.ones(probes.shape, bool)
-        valid[:, 1:] = probes[:, 1:] != probes[:, :-1]
-        rows, cols = np.nonzero(valid)
+        # searches whose bracket is closed (or that ran out of rounds) place their key
+        closed = act[(hi[act] - lo[act] <= 1) | (rnd[act] >= _MAX_ROUNDS)]
+        if closed.size:
+            r, g_end = lo[closed], goal[closed]
+            # a key closer than min_spacing before the goal is not allowed: step back
+            nxt = np.where(r >= g_end, g_end, np.minimum(r, last[closed]))
+            nxt = np.where(nxt < step_min[closed], g_end, nxt)
+            guess[closed] = np.maximum(r - a[closed], 1)
+            a[closed] = nxt
+            count[closed] += 1
+            ahead = closed < nb
+            f, bk = closed[ahead], closed[~ahead] - nb
+            fwd[f, count[f]] = nxt[ahead]
+            bwd[bk, count[bk + nb]] = m2 - nxt[~ahead]
+            # where the two meet (some F_i >= B_j: then the last keys cross, F_p >= B_q): the least
+            # i + j with F_i >= B_j, among the pairs with a new key (the older ones did not cross)
+            p, q = count[:nb], count[nb:]
+            met = ~done & (fwd[blocks, p] >= bwd[blocks, q])
+            if met.any():
+                blk = met.nonzero()[0]
+                p, q = p[blk], q[blk]
+                j_star = (bwd[blk] > fwd[blk, p][:, None]).sum(axis=1)  # the first B_j <= F_p
+                i_star = (fwd[blk] < bwd[blk, q][:, None]).sum(axis=1)  # the first F_i >= B_q
+                by_f = np.where(j_star <= q, p + j_star, _BIG)
+                by_b = np.where(i_star <= p, i_star + q, _BIG)
+                pick_f = by_f <= by_b
+                cut_i[blk] = np.where(pick_f, p, i_star)
+                cut_j[blk] = np.where(pick_f, j_star, q)
+                done[blk] = True
+            if count.max() >= limit:
+                stuck = ~done & ((count[:nb] >= limit) | (count[nb:] >= limit))
+                unfinished[stuck] = True
+                done[stuck] = True
+            live &= ~done[block_of] & (a < goal)
+            going = closed[live[closed]]
+            begin(going)
+            act = np.flatnonzero(live)
+            if act.size == 0:
+                break
+        ag, lg, hg = a[act], lo[act], hi[act]
+        probes, valid = _probes(rnd[act], ag, lg, hg, e_lo[act], e_hi[act], guess[act], tol)
+        rows, cols = valid.nonzero()
+        ends = probes[rows, cols]
+        starts = ag[rows]
+        back = act[rows] >= nb
         err = np.full(probes.shape, np.nan)
-        err[rows, cols] = prob.segment_errors(ag[rows], probes[rows, cols])
+        err[rows, cols] = prob.segment_errors(np.where(back, m2 - ends, starts), np.where(back, m2 - starts, ends))
         # the furthest end within tol, then the nearest one beyond tol past it
+        row = np.arange(act.size)
         good = np.where(err <= tol, probes, -1)
-        col = np.argmax(good, axis=1)
-        best = good[np.arange(g.size), col]
+        col = good.argmax(axis=1)
+        best = good[row, col]
         up = best > lg
-        e_lo[g[up]] = err[up, col[up]]
-        lo[g[up]] = best[up]
-        bad = np.where((err > tol) & (probes > lo[g][:, None]), probes, big)
-        col = np.argmin(bad, axis=1)
-        first_bad = bad[np.arange(g.size), col]
+        e_lo[act] = np.where(up, err[row, col], e_lo[act])
+        lg = np.where(up, best, lg)
+        lo[act] = lg
+        bad = np.where((err > tol) & (probes > lg[:, None]), probes, _BIG)
+        col = bad.argmin(axis=1)
+        first_bad = bad[row, col]
         down = first_bad < hg
-        e_hi[g[down]] = err[down, col[down]]
-        hi[g[down]] = first_bad[down]
-    return lo
+        e_hi[act] = np.where(down, err[row, col], e_hi[act])
+        hi[act] = np.where(down, first_bad, hg)
+        rnd[act] += 1
+    unfinished |= ~done
+    finished = redo & ~unfinished
+    cols = np.arange(limit + 1)
+    take_f = finished[:, None] & (cols >= 1) & (cols < cut_i[:, None])
+    take_b = finished[:, None] & (cols >= 1) & (cols <= cut_j[:, None])
+    # check the joins between a key forward and one back (a shortening of a segment found: holds when
+    # the error is monotone)
+    join = np.flatnonzero(finished & (cut_i >= 1) & (cut_j >= 1))
+    extra = []
+    if join.size:
+        bad = _bad_joins(prob, fwd[join, cut_i[join] - 1], bwd[join, cut_j[join]], tol, min_spacing, eps)
+        if bad.any():
+            join = join[bad]
+            ok = ~_bad_joins(prob, fwd[join, cut_i[join]], bwd[join, cut_j[join] - 1], tol, min_spacing, eps)
+            take_f[join[ok], cut_i[join[ok]]] = True  # keys F_0 .. F_i, B_(j-1) .. B_0
+            take_b[join, cut_j[join]] = False
+            gap = join[~ok]
+            if gap.size:  # forward from F_(i-1) to B_(j-1)
+                ga, gb = fwd[gap, cut_i[gap] - 1], bwd[gap, cut_j[gap] - 1]
+                sub = np.unique(np.concatenate([ga, gb]))
+                inner = np.isin(sub[:-1], ga) & np.isin(sub[1:], gb)
+                filled, stuck = _greedy(prob, sub, tol, min_spacing, np.arange(sub.size), inner, False)
+                extra.append(filled)
+                back = gap[stuck[np.searchsorted(sub, ga)]]  # not filled: the join stays as it was
+                take_b[back, cut_j[back]] = True
+    return np.concatenate([fwd[take_f], bwd[take_b]] + extra), unfinished
+
+
+def _bad_joins(prob: _Problem, ia: np.ndarray, ib: np.ndarray, tol: float, min_spacing: float,
+               eps: float) -> np.ndarray:
+    """Which joins (ia, ib) (candidate indices) are closer than min_spacing or beyond tol."""
+    t = prob.cand_t
+    return ~((t[ib] - t[ia] >= min_spacing - eps) & (prob.segment_errors(ia, ib) <= tol))
+
+
+_BIG = np.iinfo(np.int64).max
+
+
+def _probes(rnd: np.ndarray, a: np.ndarray, lo: np.ndarray, hi: np.ndarray, e_lo: np.ndarray, e_hi: np.ndarray,
+            guess: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """Trial segment ends (m, k) for starts ``a`` in their brackets (lo, hi), sorted,
+    and which of them are new (not repeated in their row).
+
+    A start's first round spreads _PROBES_FIRST ends around ``guess`` (its predicted
+    reach, in candidate indices); the next ones _PROBES around where the errors measured
+    at lo and hi put tol (E grows about as the 4th power of the spacing); after
+    _ROUNDS_BEFORE_SPLIT rounds the bracket is split evenly; every untested end once
+    the bracket holds few. Exact when E grows with b; otherwise some b with
+    E(a, b) <= tol < E(a, b + 1)."""
+    lo_all, hi_all = lo, hi
+    first = rnd == 0
+    # every untested end once the bracket holds few
+    few = hi - lo - 1 <= np.where(first, _PROBES_FIRST, _PROBES)
+    probes = lo[:, None] + np.where(first[:, None], _FILL_FIRST, _FILL_LATER)
+    rest = np.flatnonzero(~few)
+    if rest.size:
+        a, lo, hi, e_lo, e_hi, first = a[rest], lo[rest], hi[rest], e_lo[rest], e_hi[rest], first[rest]
+        la, ha = lo - a, hi - a
+        target = _predicted_reach(la, ha, e_lo, e_hi, tol)
+        # bracketed: spread over a part of it (the log-linear guess is close); else as wide as at first
+        width = np.log(np.maximum(ha, 1) / np.maximum(la, 1))
+        spread = np.where(np.isfinite(e_lo) & np.isfinite(e_hi), np.minimum(_SPREAD, 0.25 * width), _SPREAD)
+        centre = np.where(first, np.maximum(guess[rest], 1.0), target)
+        logs = np.where(first[:, None], _FIRST_LOGS, _LATER_LOGS * spread[:, None])
+        at = np.rint(a[:, None] + centre[:, None] * np.exp(logs))
+        # guaranteed progress: split the bracket evenly
+        split = rnd[rest] >= _ROUNDS_BEFORE_SPLIT
+        if split.any():
+            at = np.where(split[:, None], lo[:, None] + ((hi - lo)[:, None] * _SPLIT_AT) // (_PROBES + 1), at)
+        probes[rest] = at
+    probes = np.minimum(np.maximum(probes, (lo_all + 1)[:, None]), (hi_all - 1)[:, None])
+    probes.sort(axis=1)
+    valid = np.ones(probes.shape, bool)
+    valid[:, 1:] = probes[:, 1:] != probes[:, :-1]
+    return probes, valid
+
+
+# the probes' offsets per round, _PROBES_FIRST columns (later rounds repeat their last probe)
+_FIRST_LOGS = np.linspace(-_SPREAD, _SPREAD, _PROBES_FIRST)  # logs of the lengths over the guess
+_LATER_LOGS = np.concatenate([np.linspace(-1.0, 1.0, _PROBES), np.ones(_PROBES_FIRST - _PROBES)])  # times the spread
+_SPLIT_AT = np.minimum(np.arange(1, _PROBES_FIRST + 1), _PROBES)
+_FILL_FIRST = np.arange(1, _PROBES_FIRST + 1)
+_FILL_LATER = np.minimum(_FILL_FIRST, _PROBES)
 
 
 def _predicted_reach(len_lo: np.ndarray, len_hi: np.ndarray, e_lo: np.ndarray, e_hi: np.ndarray,
@@ -642,8 +899,9 @@ def _predicted_reach(len_lo: np.ndarray, len_hi: np.ndarray, e_lo: np.ndarray, e
     from one; a doubling when the error measured is 0."""
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         lo_len, hi_len = np.maximum(len_lo, 1.0), np.maximum(len_hi, 1.0)
-        frac = (np.log(tol) - np.log(e_lo)) / (np.log(e_hi) - np.log(e_lo))
-        both = np.exp(np.log(lo_len) + np.clip(frac, 0.0, 1.0) * (np.log(hi_len) - np.log(lo_len)))
+        log_lo, log_e_lo = np.log(lo_len), np.log(e_lo)
+        frac = (np.log(tol) - log_e_lo) / (np.log(e_hi) - log_e_lo)
+        both = np.exp(log_lo + np.minimum(np.maximum(frac, 0.0), 1.0) * (np.log(hi_len) - log_lo))
         from_lo = np.where(e_lo > 0, lo_len * (tol / e_lo) ** 0.25, 2.0 * lo_len)
         from_hi = hi_len * (tol / e_hi) ** 0.25
         middle = 0.5 * (lo_len + hi_len)
@@ -768,20 +1026,14 @@ def fit_keys(
         return FittedKeys(np.array([t0]), v, s, 0.0, tol, float32)
 
     brk = _frames_inside(breaks, t0, t1, "breaks", strict=True)
-    uniform = check_grid(t0, t1, samples_per_frame)
     if candidates is not None:
         cand = _frames_inside(candidates, t0, t1, "candidates", strict=False)
     else:
         cand = np.arange(np.ceil(t0), np.floor(t1) + 1.0)
     cand = np.unique(np.concatenate([[t0, t1], cand, brk]))
-    # the grid holds every candidate exactly; drop uniform samples that nearly coincide with one
-    eps = 1e-9 * max(1.0, abs(t0), abs(t1))
-    near = np.clip(np.searchsorted(cand, uniform), 1, cand.size - 1)
-    dist = np.minimum(np.abs(uniform - cand[near - 1]), np.abs(cand[near] - uniform))
-    uniform_at = np.flatnonzero(dist > eps)
-    uniform_kept = uniform[uniform_at]
-    grid = np.union1d(cand, uniform_kept)
-    cand_grid = np.searchsorted(grid, cand)
+    # the search checks a sub-grid (the candidates and every step-th uniform sample)
+    grid, cand_grid, search = _check_samples(t0, t1, samples_per_frame, cand,
+                                             max(1, samples_per_frame // _SEARCH_SPF))
 
     exact = _as_channels(value_fn(grid), grid.size, "value_fn")
     slopes = _as_channels(slope_fn(cand), cand.size, "slope_fn")
@@ -796,11 +1048,12 @@ def fit_keys(
             raise ValueError(f"left_slope_fn gives {left.shape[1]} channels but value_fn gives {slopes.shape[1]}")
         slopes_left[fixed] = left
     error = _as_sample_error(error_fn)
-    ref = np.asarray(error.reference(np.ascontiguousarray(exact.T)), dtype=float)
+    exact_cm = np.ascontiguousarray(exact.T)
+    ref = np.asarray(error.reference(exact_cm), dtype=float)
     if ref.ndim != 2 or ref.shape[1] != grid.size:
         raise ValueError(f"error_fn's reference must be (k, {grid.size}) for the check grid; got {ref.shape}")
     if margin is None:
-        room = _float32_room(exact, error, ref) if float32 else np.zeros(grid.size)
+        room = _float32_room(exact_cm, error, ref) if float32 else np.zeros(grid.size)
     else:
         room = np.full(grid.size, float(margin))
     worst_room = float(room.max())
@@ -813,10 +1066,6 @@ def fit_keys(
     prob = _Problem(grid, ref, cand_grid, exact[cand_grid], slopes, slopes_left, error, float32, room)
     # the search checks a sub-grid (the candidates and every step-th uniform sample), with the error's
     # cheaper form if it has one; the result is checked on the full grid with the error itself
-    step = max(1, samples_per_frame // _SEARCH_SPF)
-    search = np.zeros(grid.size, bool)
-    search[np.searchsorted(grid, uniform_kept[uniform_at % step == 0])] = True
-    search[cand_grid] = True
     if error.search is not None:
         sub = prob.subset(search, error.search, np.asarray(error.search.reference(exact[search].T), dtype=float))
     else:
@@ -830,16 +1079,49 @@ def fit_keys(
                       left_out, worst_room, float(seg_err.max()))
 
 
+def _check_samples(t0: float, t1: float, samples_per_frame: int, cand: np.ndarray,
+                   step: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The check grid (the uniform grid of ``check_grid`` and every candidate ``cand``),
+    the candidates' indices in it, and the search's samples (a mask: the candidates and
+    every ``step``-th uniform sample). Uniform samples that nearly coincide with a
+    candidate give way to it. Keys on every whole frame of a whole-frame range (the
+    default) lie on the uniform grid: then it is the check grid as it is."""
+    uniform = check_grid(t0, t1, samples_per_frame)
+    eps = 1e-9 * max(1.0, abs(t0), abs(t1))
+    n = cand.size
+    if (t0 == np.floor(t0) and t1 - t0 == n - 1 and 1.0 / samples_per_frame > 4 * eps
+            and np.array_equal(cand, t0 + np.arange(n))):
+        at = np.arange(uniform.size)
+        return uniform, at[::samples_per_frame], (at % step == 0) | (at % samples_per_frame == 0)
+    near = np.clip(np.searchsorted(cand, uniform), 1, n - 1)
+    dist = np.minimum(np.abs(uniform - cand[near - 1]), np.abs(cand[near] - uniform))
+    uniform_at = np.flatnonzero(dist > eps)
+    uniform_kept = uniform[uniform_at]
+    grid = np.union1d(cand, uniform_kept)
+    cand_grid = np.searchsorted(grid, cand)
+    search = np.zeros(grid.size, bool)
+    search[np.searchsorted(grid, uniform_kept[uniform_at % step == 0])] = True
+    search[cand_grid] = True
+    return grid, cand_grid, search
+
+
 def _float32_room(exact: np.ndarray, error: SampleError, ref: np.ndarray) -> np.ndarray:
     """Per check sample (N,), what Blender's float32 arithmetic may add to the error of
     float32 keys: the error ``error`` gives for a change of _BLENDER_ULPS float32 steps
-    of the sample's largest value in every channel (two sign patterns); ``ref`` is the
-    error's reference of ``exact`` (N, c)."""
-    step = _BLENDER_ULPS * float(np.finfo(np.float32).eps) * np.abs(exact).max(axis=1, keepdims=True)
-    c = exact.shape[1]
-    room = np.zeros(exact.shape[0])
+    of the sample's largest value in every channel (two sign patterns); ``exact`` is the
+    exact motion channel-major (c, N), ``ref`` the error's reference of it."""
+    size = np.abs(exact[0])
+    for row in exact[1:]:
+        np.maximum(size, np.abs(row), out=size)
+    step = size
+    step *= _BLENDER_ULPS * float(np.finfo(np.float32).eps)
+    c = exact.shape[0]
+    room = np.zeros(exact.shape[1])
     for pattern in (np.ones(c), (-1.0) ** np.arange(c)):
-        err = np.asarray(error.against(np.ascontiguousarray((exact + step * pattern).T), ref), dtype=float)
+        err = None if error.moved is None else error.moved(ref, step, pattern)
+        if err is None:
+            err = error.against(exact + pattern[:, None] * step, ref)
+        err = np.asarray(err, dtype=float)
         if err.shape != room.shape:
             raise ValueError(f"error_fn must return one error per sample, shape {room.shape}; got {err.shape}")
         room = np.maximum(room, np.where(np.isfinite(err), err, np.inf))
