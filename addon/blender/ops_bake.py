@@ -145,8 +145,9 @@ def _dense_keys(target, world: np.ndarray, rot, frames: np.ndarray) -> list[Chan
     return keys
 
 
-def _sparse_keys(target, motion: PathMotion, opts) -> tuple[list[ChannelKeys], list[str]]:
-    """Sparse location (and rotation) keys within the tolerances (a static map only)."""
+def _sparse_keys(target, motion: PathMotion, opts) -> tuple[list[ChannelKeys], list[str], list[str]]:
+    """Sparse location (and rotation) keys within the tolerances (a static map only):
+    (keys, notes for the report, warnings: where a tolerance cannot be met)."""
     from ..core.keyfit import distance_error, euler_angle_error, linear_distance_error, quaternion_angle_error
 
     ob, parents = target.ob, target.maps
@@ -177,7 +178,7 @@ def _sparse_keys(target, motion: PathMotion, opts) -> tuple[list[ChannelKeys], l
     at = target.action_frames(fit.times)
     keys += [ChannelKeys("location", i, at, fit.values[:, i], fit.slopes[:, i] / scale) for i in range(3)]
     notes.append(f"{len(fit)} location keys (max error {fit.max_error:.3g})")
-    notes += more
+    short = list(more)
     if motion.orient is not None:
         channel = rotation_path(ob.rotation_mode)
         if channel == "rotation_axis_angle":
@@ -215,8 +216,8 @@ def _sparse_keys(target, motion: PathMotion, opts) -> tuple[list[ChannelKeys], l
         keys += [ChannelKeys(channel, i, at, rfit.values[:, i], rfit.slopes[:, i] / scale)
                  for i in range(rfit.values.shape[1])]
         notes.append(f"{len(rfit)} rotation keys (max error {np.degrees(rfit.max_error):.3g} deg)")
-        notes += more
-    return keys, notes
+        short += more
+    return keys, notes, short
 
 
 def _float32_warning(ob, keys: list[ChannelKeys], tol: float) -> str | None:
@@ -280,6 +281,12 @@ def plan_bake(context, scene, objects, path_ob, opts, report_progress=None) -> P
     objects, or pose bones (all of them: one kind per bake)."""
     if path_ob is None or path_ob.type not in {"CURVE", "CURVES"}:
         raise SplineMotionError("the active object must be the path: a Curve or Curves object, selected last")
+    old, new = scene.render.frame_map_old, scene.render.frame_map_new
+    if old != new:
+        raise SplineMotionError(
+            f"Time Remapping is on (Output Properties > Frame Range > Time Stretching: Old {old}, New {new}): "
+            "Blender then plays every key at a remapped frame, so the baked keys would not play at their frames; "
+            "set Old and New to the same value while you bake")
     objects = [ob for ob in objects if ob is not path_ob]
     if not objects:
         raise SplineMotionError("select the objects to move, then the path last (it must be the active object)")
@@ -315,8 +322,9 @@ def plan_bake(context, scene, objects, path_ob, opts, report_progress=None) -> P
     for i, ob in enumerate(objects):
         target, m = tgts[ob], motions[ob]
         if sparse:
-            keys[ob], more = _sparse_keys(target, m, opts)
+            keys[ob], more, short = _sparse_keys(target, m, opts)
             notes += [f"{label(ob)}: {x}" for x in more]
+            warnings += [f"{label(ob)}: {x}" for x in short]  # the tolerance not met somewhere: a WARNING
             check = np.unique(np.round(np.linspace(m.f0, m.f1, CHECKS)))
             checks[ob] = (check, m.position(check), m.orientation(check))
         else:

@@ -149,7 +149,8 @@ def _path_parts(path_ob) -> list:
     """The path's control data and world matrix, as bytes."""
     if path_ob is None:
         return [b"no path"]
-    parts = [path_ob.type, np.array(path_ob.matrix_world, np.float64).tobytes()]
+    parts = [path_ob.type, np.array(path_ob.matrix_world, np.float64).tobytes(),
+             getattr(path_ob.data, "twist_mode", None)]  # Follow Path orientation follows the Twist Method
     data = path_ob.data
     shaped = any(m.show_viewport for m in getattr(path_ob, "modifiers", ())) or getattr(data, "shape_keys", None)
     if shaped:  # what Blender makes of the data: read the evaluated path
@@ -178,10 +179,24 @@ def _path_parts(path_ob) -> list:
     return parts
 
 
+def _uint8(coll, attr: str) -> bytes:
+    buf = np.empty(len(coll), np.uint8)
+    coll.foreach_get(attr, buf)
+    return buf.tobytes()
+
+
 def _fcurve_part(fc) -> tuple:
-    """An F-curve's path, mute, modifier count and every key's co and handles, as bytes."""
-    return (fc.data_path, fc.array_index, fc.mute, len(fc.modifiers), _floats(fc.keyframe_points, "co", 2),
-            _floats(fc.keyframe_points, "handle_left", 2), _floats(fc.keyframe_points, "handle_right", 2))
+    """Everything of an F-curve that decides what it plays, as bytes: its path, mute
+    (and a muted group's, where that mutes it), extrapolation, every key's co, handles,
+    interpolation, easing and Back / Elastic parameters, and each modifier's type and
+    settings (Noise strength, Cycles modes, ...). More than plays at times (the handles
+    of Linear keys): an update then re-bakes the same keys."""
+    kp = fc.keyframe_points
+    mods = tuple((m.type, m.mute, m.active, _settings(m)) for m in fc.modifiers)
+    return (fc.data_path, fc.array_index, fc.mute, anim.muted(fc), fc.extrapolation, mods,
+            _floats(kp, "co", 2), _floats(kp, "handle_left", 2), _floats(kp, "handle_right", 2),
+            _uint8(kp, "interpolation"), _uint8(kp, "easing"),
+            _floats(kp, "back", 1), _floats(kp, "amplitude", 1), _floats(kp, "period", 1))
 
 
 def _fcurves_parts(ob, keep=None) -> list:
@@ -478,8 +493,10 @@ def inputs_fingerprint(scene, ob, path_ob, opts) -> str:
     except SplineMotionError as err:
         span = str(err)
     uses_fps = opts.timing in {"DURATION", "SPEED"} or opts.orientation == "BANK"
+    unit = scene.unit_settings.scale_length if opts.orientation == "BANK" else None  # banking's gravity
+    remap = (scene.render.frame_map_old, scene.render.frame_map_new)  # Time Remapping plays the keys elsewhere
     target = _bone_parts(ob) if isinstance(ob, bpy.types.PoseBone) else _target_parts(ob)
-    return _digest([span, scene_fps(scene) if uses_fps else None, *_path_parts(path_ob), *target])
+    return _digest([span, scene_fps(scene) if uses_fps else None, unit, remap, *_path_parts(path_ob), *target])
 
 
 KEYS_V3 = "k3:"  # prefix of the current keys fingerprint

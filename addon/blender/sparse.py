@@ -37,6 +37,9 @@ def fit_sparse(f0: float, f1: float, values, slopes, tol: float, error_fn=None, 
             f"least {2.0 * err.floor * scale:.2g}{unit}, or bake every N frames") from None
     notes = []
     if not fit.within_tolerance:
+        worst = fit.max_error if fit.worst_case is None else max(fit.worst_case, fit.max_error)
+        rounding = (f" (up to {worst * scale:.3g}{unit} once Blender rounds the keys to float32)"
+                    if worst > fit.max_error * (1.0 + 1e-9) else "")
         notes.append(f"{what} has a key on every frame where the tolerance {tol * scale:.3g}{unit} cannot be met; the "
-                     f"largest error between frames is {fit.max_error * scale:.3g}{unit}")
+                     f"largest error between frames is {fit.max_error * scale:.3g}{unit}{rounding}")
     return fit, notes

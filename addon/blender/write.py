@@ -493,20 +493,24 @@ class LinearEnd:
     side: int
     frame: float
     slope: float
+    value: float | None = None  # the end key's value to keep instead of the written one (see _end_scale)
 
 
-def _end_scale(id_data, data_path: str, index: int, frame: float, written: dict) -> float:
-    """c with written ~ c * played at ``frame`` for the part of the vector property
-    ``data_path`` that component ``index`` belongs to (a quaternion; an axis-angle's
-    axis); 1 for everything else (locations, Euler angles, an axis-angle's angle).
-    ``written``: {index: value at frame} of the keys to write."""
+def _end_scale(id_data, data_path: str, index: int, frame: float, written: dict) -> tuple[float, float | None]:
+    """(c, value): c with written ~ c * played at ``frame`` for the part of the vector
+    property ``data_path`` that component ``index`` belongs to (a quaternion; an
+    axis-angle's axis), 1 for everything else (locations, Euler angles, an axis-angle's
+    angle); ``value``, when the written axis of an axis-angle is not along the played one
+    (an angle of 0 there: any axis plays the same rotation), the played value to keep on
+    the end key (so the extrapolated axis stays the old one), else None. ``written``:
+    {index: value at frame} of the keys to write."""
     base = data_path.rsplit(".", 1)[-1]
     if base == "rotation_quaternion":
         part = range(4)
     elif base == "rotation_axis_angle" and index > 0:
         part = range(1, 4)
     else:
-        return 1.0
+        return 1.0, None
     chans = anim.channels(id_data)
     static = id_data.path_resolve(data_path)
     v, w = np.empty(len(part)), np.empty(len(part))
@@ -515,7 +519,12 @@ def _end_scale(id_data, data_path: str, index: int, frame: float, written: dict)
         v[j] = fc.evaluate(frame) if fc is not None else static[i]
         w[j] = written.get(i, v[j])
     vv = float(v @ v)
-    return float(w @ v) / vv if vv > 0 else 1.0
+    if vv == 0:
+        return 1.0, None
+    c = float(w @ v) / vv
+    if len(part) == 3 and float(np.linalg.norm(w - c * v)) > 1e-6 * max(float(np.linalg.norm(w)), 1e-30):
+        return 1.0, float(v[index - 1])
+    return c, None
 
 
 def linear_extrapolation_ends(id_data, keys: list[ChannelKeys]) -> list[LinearEnd]:
@@ -542,8 +551,8 @@ def linear_extrapolation_ends(id_data, keys: list[ChannelKeys]) -> list[LinearEn
                 k = 0 if side < 0 else -1
                 written = {j: float(c.values[k]) for j, c in cks.items()}
                 slope = side * (fc.evaluate(frame + side) - fc.evaluate(frame))
-                out.append(LinearEnd(id_data, path, i, side, frame,
-                                     slope * _end_scale(id_data, path, i, frame, written)))
+                c, value = _end_scale(id_data, path, i, frame, written)
+                out.append(LinearEnd(id_data, path, i, side, frame, slope * c, value))
     return out
 
 
@@ -559,6 +568,12 @@ def keep_linear_extrapolation(ends: list[LinearEnd]) -> None:
         kp = fc.keyframe_points if fc is not None else ()
         if len(kp) < 2:
             continue
+        if e.value is not None:  # keep the old end value (an axis-angle's axis at angle 0): handles move along
+            key = kp[0] if e.side < 0 else kp[-1]
+            dy = e.value - key.co[1]
+            key.co[1] = e.value
+            key.handle_left[1] += dy
+            key.handle_right[1] += dy
         if e.side < 0:
             first, second = kp[0], kp[1]
             (x0, y0), (x1, y1) = first.co, second.co

@@ -1,0 +1,222 @@
+"""What the seventh new-user review found, measured through Blender (``frame_set``,
+``matrix_world``):
+
+- live bakes read "up to date" after edits of a keyed parent's F-curves that change how
+  its keys play (interpolation, easing, Back's overshoot, a modifier's settings,
+  extrapolation): the child played up to 1.2 L off its path. The inputs fingerprint now
+  covers all of it, and Update Bakes brings it back;
+- the path's Twist Method (Follow Path orientation) and, with Banking, the scene's Unit
+  Scale were not inputs; Time Remapping neither (and baking with it on was blamed on
+  drivers): now inputs, and baking with Time Remapping on is refused saying so;
+- Smooth Rotation on axis-angle keys whose first key is the identity rewrote its unused
+  axis, which Linear extrapolation then played (0.83 off before the keys);
+- sparse keys that cannot meet the tolerance were an Info line: a WARNING now, with the
+  float32 rounding that decides it.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import bpy
+import numpy as np
+import pytest
+from mathutils import Euler
+
+import addon
+from addon.blender import anim, recipes
+from tests.blender.scene_state import scene_fingerprint
+from tests.blender.scenes import select
+
+
+@pytest.fixture
+def scene(scene):
+    addon.register()
+    scene.frame_start, scene.frame_end = 1, 40
+    return scene
+
+
+def _road():
+    """Add > Curve > Bezier, moved and turned, resolution 64."""
+    bpy.ops.curve.primitive_bezier_curve_add(location=(0.5, -1.0, 0.0), rotation=(0.0, 0.0, 0.4))
+    road = bpy.context.active_object
+    road.name = "Road"
+    road.data.resolution_u = 64
+    return road
+
+
+def _road_dense(road, n: int = 20001) -> np.ndarray:
+    """The road's Bezier in world space by the Bernstein formula in float64: (n, 3)."""
+    bp = road.data.splines[0].bezier_points
+    p = [np.array(v, float) for v in (bp[0].co, bp[0].handle_right, bp[1].handle_left, bp[1].co)]
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    pts = (1 - t) ** 3 * p[0] + 3 * (1 - t) ** 2 * t * p[1] + 3 * (1 - t) * t ** 2 * p[2] + t ** 3 * p[3]
+    m = np.array(road.matrix_world, float)
+    return pts @ m[:3, :3].T + m[:3, 3]
+
+
+def _off_path(ob, road) -> float:
+    """Largest distance (over frames 1..40) of ``ob``'s world position from the road."""
+    pts = _road_dense(road)
+    a, ab = pts[:-1], np.diff(pts, axis=0)
+    far = 0.0
+    for f in range(1, 41, 3):
+        bpy.context.scene.frame_set(f)
+        p = np.array(ob.matrix_world.translation, float)
+        u = np.clip(((p - a) * ab).sum(axis=1) / (ab * ab).sum(axis=1), 0.0, 1.0)[:, None]
+        far = max(far, float(np.linalg.norm(a + u * ab - p, axis=1).min()))  # to the nearest chord
+    return far
+
+
+def _parented_car():
+    """Add > Empty 'Rig' keyed in location and Z rotation at 1, 20, 40 (Bezier keys);
+    an Empty 'Car' parented to it (Ctrl+P) and baked along the road."""
+    bpy.ops.object.empty_add(location=(0.0, 0.0, 0.0))
+    rig = bpy.context.active_object
+    rig.name = "Rig"
+    for f, x, rz in ((1, 0.0, 0.0), (20, 1.5, 0.6), (40, 2.0, 1.0)):
+        rig.location.x, rig.rotation_euler.z = x, rz
+        rig.keyframe_insert("location", index=0, frame=f)
+        rig.keyframe_insert("rotation_euler", index=2, frame=f)
+    bpy.ops.object.empty_add(location=(3.0, 0.0, 0.0))
+    car = bpy.context.active_object
+    car.name = "Car"
+    select([car], rig)
+    assert bpy.ops.object.parent_set(type="OBJECT") == {"FINISHED"}
+    road = _road()
+    select([car], road)
+    assert bpy.ops.spline_motion.bake_along_curve() == {"FINISHED"}
+    assert _off_path(car, road) < 1e-5
+    return rig, car, road
+
+
+def _constant(fc):
+    for k in fc.keyframe_points:
+        k.interpolation = "CONSTANT"
+
+
+def _back(fc):
+    for k in fc.keyframe_points:
+        k.interpolation = "BACK"
+
+
+def _back_amount(fc):
+    for k in fc.keyframe_points:
+        k.interpolation = "BACK"
+    yield
+    for k in fc.keyframe_points:
+        k.back = 3.0
+
+
+def _elastic(fc):
+    for k in fc.keyframe_points:
+        k.interpolation = "ELASTIC"
+
+
+def _noise_strength(fc):
+    fc.modifiers.new("NOISE").strength = 0.5
+    yield
+    fc.modifiers[0].strength = 2.0
+
+
+def _linear_extrapolation(fc):
+    fc.extrapolation = "LINEAR"
+
+
+EDITS = [_constant, _back, _back_amount, _elastic, _noise_strength, _linear_extrapolation]
+
+
+@pytest.mark.parametrize("edit", EDITS, ids=[e.__name__.strip("_") for e in EDITS])
+def test_parent_keys_played_differently_make_the_bake_stale(scene, edit):
+    rig, car, road = _parented_car()
+    fc = anim.channels(rig).find("location", 0)
+    steps = edit(fc)
+    if steps is not None:  # a setting present when baking, changed after
+        next(steps)
+        select([car], road)
+        assert bpy.ops.spline_motion.bake_along_curve() == {"FINISHED"}
+        assert recipes.state(scene, car, car.spline_motion_bakes[0]) == recipes.UP_TO_DATE
+        next(steps, None)
+    assert _off_path(car, road) > 1e-3  # the premise: the car no longer plays on the road
+    assert recipes.state(scene, car, car.spline_motion_bakes[0]) == recipes.CHANGED
+    assert bpy.ops.spline_motion.update_bakes() == {"FINISHED"}
+    assert _off_path(car, road) < 1e-5
+    assert recipes.state(scene, car, car.spline_motion_bakes[0]) == recipes.UP_TO_DATE
+
+
+def test_twist_method_and_unit_scale_are_inputs(scene):
+    rig, car, road = _parented_car()
+    select([car], road)
+    assert bpy.ops.spline_motion.bake_along_curve(orientation="FOLLOW") == {"FINISHED"}
+    assert recipes.state(scene, car, car.spline_motion_bakes[0]) == recipes.UP_TO_DATE
+    road.data.twist_mode = "Z_UP"
+    assert recipes.state(scene, car, car.spline_motion_bakes[0]) == recipes.CHANGED
+    road.data.twist_mode = "MINIMUM"
+    assert bpy.ops.spline_motion.bake_along_curve(orientation="BANK") == {"FINISHED"}
+    assert recipes.state(scene, car, car.spline_motion_bakes[0]) == recipes.UP_TO_DATE
+    scene.unit_settings.scale_length = 0.1
+    assert recipes.state(scene, car, car.spline_motion_bakes[0]) == recipes.CHANGED
+
+
+def test_time_remapping_is_refused_and_an_input(scene):
+    rig, car, road = _parented_car()
+    scene.render.frame_map_old, scene.render.frame_map_new = 100, 150
+    assert recipes.state(scene, car, car.spline_motion_bakes[0]) == recipes.CHANGED
+    select([car], road)
+    scene.frame_set(scene.frame_current)  # the animated values as the remapped time plays them
+    state = scene_fingerprint()
+    with pytest.raises(RuntimeError, match=r"Time Remapping is on \(.*Old 100, New 150\)"):
+        bpy.ops.spline_motion.bake_along_curve()
+    assert scene_fingerprint() == state
+
+
+def test_axis_angle_identity_first_key_keeps_its_extrapolation(scene):
+    """An Empty in Axis Angle mode keyed at 10, 22, 35, 50, the first key the identity
+    (angle 0 about Z), Linear extrapolation: beyond the keys it plays as before."""
+    scene.frame_start, scene.frame_end = 1, 70
+    ob = bpy.data.objects.new("Prop", None)
+    scene.collection.objects.link(ob)
+    ob.rotation_mode = "AXIS_ANGLE"
+    for f, r in zip((10, 22, 35, 50), ((0, 0, 0), (0.6, 0.2, 1.0), (1.4, -0.3, 2.2), (0.8, 0.9, 3.5))):
+        axis, ang = Euler(r).to_quaternion().to_axis_angle()
+        ob.rotation_axis_angle = (ang, *axis)
+        ob.keyframe_insert("rotation_axis_angle", frame=f)
+    for fc in anim.channels(ob):
+        fc.extrapolation = "LINEAR"
+    frames = [f + s for f in list(range(1, 10)) + list(range(51, 70)) for s in (0.0, 0.5)]
+
+    def played():
+        out = []
+        for f in frames:
+            scene.frame_set(int(f), subframe=f - int(f))
+            out.append(np.array(ob.matrix_world, float))
+        return np.array(out)
+
+    before = played()
+    assert np.abs(before[: 18] - before[:1]).max() > 0.1  # it turns before the first key
+    select([], ob)
+    assert bpy.ops.spline_motion.smooth_rotation() == {"FINISHED"}
+    assert np.abs(played() - before).max() < 1e-5
+    for f in (10, 22, 35, 50):  # keys hit
+        scene.frame_set(f)
+        assert math.isfinite(ob.rotation_axis_angle[0])
+
+
+def test_sparse_keys_short_of_the_tolerance_give_a_warning(scene, capfd):
+    """A road with a sharp corner (Vector handles) and a tight tolerance: whole-frame keys
+    cannot follow it there; the bake says so as a WARNING, not only in its Info."""
+    road = _road()
+    bpy.ops.object.mode_set(mode="EDIT")
+    bpy.ops.curve.select_all(action="SELECT")
+    bpy.ops.curve.subdivide()
+    bpy.ops.curve.handle_type_set(type="VECTOR")
+    bpy.ops.object.mode_set(mode="OBJECT")
+    car = bpy.data.objects.new("Car", None)
+    scene.collection.objects.link(car)
+    select([car], road)
+    capfd.readouterr()
+    assert bpy.ops.spline_motion.bake_along_curve(key_mode="SPARSE", tolerance_location=1e-6) == {"FINISHED"}
+    out = capfd.readouterr().out
+    assert re.search(r"Warning: Car: location has a key on every frame where the tolerance 1e-06 cannot be "
+                     r"met", out), out
