@@ -148,7 +148,13 @@ def delta_location(owner) -> np.ndarray:
 
 def owner_maps(scene, owner, frames) -> np.ndarray:
     """Maps ((n or 1), 4, 4) from the location channels of ``owner`` (an object or a pose
-    bone) to world space at ``frames``."""
+    bone) to world space at ``frames``, frames of the action its keys are in (in NLA
+    tweak mode measured at the scene frames the strip plays them at)."""
+    from .anim import scene_frame
+
+    ad = owner.id_data.animation_data
+    if ad is not None and ad.use_tweak_mode:
+        frames = np.array([scene_frame(owner.id_data, f) for f in np.atleast_1d(np.asarray(frames, dtype=float))])
     if is_bone(owner):
         return bone_maps(scene, owner, frames)
     from .world_maps import parent_matrices

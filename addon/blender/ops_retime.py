@@ -223,7 +223,8 @@ def _plan(scene, owner, opts):
     f0, f1 = float(frames[0]), float(frames[-1])
     check_frame_span(f0, f1, "the keyed range")
     needs_static = opts.key_mode == "SPARSE" or opts.path_source == "FCURVES"
-    static = owner_is_static(scene, owner, f0, f1) if needs_static else False
+    static = (owner_is_static(scene, owner, anim.scene_frame(ob, f0), anim.scene_frame(ob, f1))
+              if needs_static else False)
     if opts.key_mode == "SPARSE" and not static:
         raise SplineMotionError(f"sparse keys need {name}'s parent to stand still; key every N frames instead")
     world_keys = to_world(owner, local, owner_maps(scene, owner, frames))

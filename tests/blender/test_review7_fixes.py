@@ -220,3 +220,73 @@ def test_sparse_keys_short_of_the_tolerance_give_a_warning(scene, capfd):
     out = capfd.readouterr().out
     assert re.search(r"Warning: Car: location has a key on every frame where the tolerance 1e-06 cannot be "
                      r"met", out), out
+
+
+def _tweak(ob, start: int):
+    """Push the action down to an NLA strip at ``start`` and edit it in tweak mode."""
+    ad = ob.animation_data
+    ad.nla_tracks.new().strips.new("Move", start, ad.action).select = True
+    ad.action = None
+    ad.use_tweak_mode = True
+
+
+def _speeds(ob, frames) -> np.ndarray:
+    scene = bpy.context.scene
+    pts = []
+    for f in frames:
+        scene.frame_set(f)
+        pts.append(np.array(ob.matrix_world.translation, float))
+    return np.linalg.norm(np.diff(np.array(pts), axis=0), axis=1)
+
+
+def test_retime_in_tweak_mode_on_a_moved_strip(scene):
+    """An object's location keys at action frames 1..40 on a strip at 51, in tweak mode:
+    Retime Motion re-times them (it was refused, the strip said not to cover 1..40) at a
+    constant world speed over scene frames 51..90; keys to curve follows them too."""
+    scene.frame_start, scene.frame_end = 1, 120
+    bpy.ops.mesh.primitive_cube_add(size=0.3)
+    cube = bpy.context.active_object
+    for f, p in ((1, (0, 0, 0)), (8, (2, 1, 0)), (30, (3, 3, 1)), (40, (5, 3, 2))):
+        cube.location = p
+        cube.keyframe_insert("location", frame=f)
+    _tweak(cube, 51)
+    select([], cube)
+    assert bpy.ops.spline_motion.retime_motion() == {"FINISHED"}
+    steps = _speeds(cube, range(51, 91))
+    assert np.ptp(steps) < 2e-2 * steps.mean()  # constant speed (chords of a curved path: within 2 %)
+    n = len(bpy.data.objects)
+    assert bpy.ops.spline_motion.keys_to_curve() == {"FINISHED"}
+    assert len(bpy.data.objects) == n + 1
+
+
+def test_bone_retime_in_tweak_mode_measures_its_chain_where_the_strip_plays(scene):
+    """A bone under a parent keyed in the same action, the action on a strip at 51 in tweak
+    mode: the parent's motion is measured at the scene frames the strip plays (before, at
+    the action frames: a wrong chain), so the re-timed head moves at a constant world speed."""
+    scene.frame_start, scene.frame_end = 1, 120
+    bpy.ops.object.armature_add()
+    arm = bpy.context.active_object
+    bpy.ops.object.mode_set(mode="EDIT")
+    eb = arm.data.edit_bones
+    eb[0].name = "Root"
+    hand = eb.new("Hand")
+    hand.head, hand.tail, hand.parent = (0.5, 0.0, 1.0), (0.5, 0.0, 1.4), eb["Root"]
+    bpy.ops.object.mode_set(mode="POSE")
+    root, hand = arm.pose.bones["Root"], arm.pose.bones["Hand"]
+    for f, a in ((1, 0.0), (40, 1.2)):
+        root.rotation_quaternion = Euler((0.0, 0.0, a)).to_quaternion()
+        root.keyframe_insert("rotation_quaternion", frame=f)
+    for f, p in ((1, (0, 0, 0)), (10, (1, 0.5, 0)), (40, (2, 2, 1))):
+        hand.location = p
+        hand.keyframe_insert("location", frame=f)
+    _tweak(arm, 51)
+    from tests.blender.scenes import select_bones
+
+    select_bones(arm, {"Hand"})
+    assert bpy.ops.spline_motion.retime_motion() == {"FINISHED"}
+    pts = []
+    for f in range(51, 91):
+        scene.frame_set(f)
+        pts.append(np.array((arm.matrix_world @ hand.matrix).translation, float))
+    steps = np.linalg.norm(np.diff(np.array(pts), axis=0), axis=1)
+    assert np.ptp(steps) < 2e-2 * steps.mean()
