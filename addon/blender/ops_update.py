@@ -113,6 +113,15 @@ def _groups(scene, obs) -> dict:
     return _members(scene, {r.bake_id for ob in obs for r in ob.spline_motion_bakes})
 
 
+def _keys_in_strips(ob) -> bool:
+    """True when ``ob`` plays no active action but NLA strips (an action pushed down, or
+    tweak mode left): its baked keys are in a strip, which an update must not cover with
+    a new action."""
+    ad = ob.animation_data
+    return (ad is not None and ad.action is None and not ad.use_tweak_mode
+            and any(s.action is not None for t in ad.nla_tracks for s in t.strips))
+
+
 def _rebake_group(context, scene, bake_id: str, members: list, states: list, force: bool,
                   scoped: set) -> list[Outcome]:
     """Update one bake group (``members``: [(object, recipe index)], ``states`` theirs);
@@ -126,6 +135,11 @@ def _rebake_group(context, scene, bake_id: str, members: list, states: list, for
                 for name in labels]
     if recipes.NO_PATH in states:
         return [Outcome(name, "skipped", "its path is no longer in the scene") for name in labels]
+    stripped = sorted({ob.name for ob, _i in members if _keys_in_strips(ob)})
+    if stripped:  # a re-bake would make a new action over the strip: the keys are to be edited in tweak mode
+        return [Outcome(name, "skipped", f"the keys of {', '.join(stripped)} are in an NLA strip now, with no "
+                        "active action: select that strip and press Tab (tweak mode), then update")
+                for name in labels]
     editing = sorted({ob.name for ob, i in members if ob.spline_motion_bakes[i].bone and ob.mode == "EDIT"})
     if editing:  # the rest pose being edited is not the one the bones play: wait for Pose or Object Mode
         return [Outcome(name, "skipped", f"{', '.join(editing)} is in Edit Mode: leave it (Pose or Object Mode) "

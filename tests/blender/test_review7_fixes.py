@@ -290,3 +290,27 @@ def test_bone_retime_in_tweak_mode_measures_its_chain_where_the_strip_plays(scen
         pts.append(np.array((arm.matrix_world @ hand.matrix).translation, float))
     steps = np.linalg.norm(np.diff(np.array(pts), axis=0), axis=1)
     assert np.ptp(steps) < 2e-2 * steps.mean()
+
+
+def test_update_after_leaving_tweak_mode_points_to_the_strip(scene):
+    """Baked in tweak mode, then tweak mode left: the keys are in the strip, there is no
+    active action. Update Bakes (even with Force) skips it saying to tweak the strip; it
+    used to read 'edited by hand' and Force made a new action over the strip."""
+    road = _road()
+    car = bpy.data.objects.new("Car", None)
+    scene.collection.objects.link(car)
+    car.keyframe_insert("location", frame=1)
+    car.keyframe_insert("location", frame=40)  # the strip covers the bake's frames 1..40
+    _tweak(car, 1)
+    select([car], road)
+    assert bpy.ops.spline_motion.bake_along_curve() == {"FINISHED"}
+    car.animation_data.use_tweak_mode = False
+    actions = len(bpy.data.actions)
+    state = scene_fingerprint()
+    from addon.blender.ops_update import update_bakes
+
+    for force in (False, True):
+        out = update_bakes(bpy.context, scene, force=force)
+        assert [o.status for o in out] == ["skipped"] and "NLA strip" in out[0].detail and "Tab" in out[0].detail
+    assert len(bpy.data.actions) == actions and car.animation_data.action is None
+    assert scene_fingerprint() == state
