@@ -268,9 +268,11 @@ def _moves(p, own: bool) -> list:
         basis = ((p.rotation_mode, _channel_values(p, TRANSFORMS, "", animated))
                  if any(path in TRANSFORMS for path, _i in animated)
                  else np.array(p.matrix_basis, np.float64).tobytes())  # keyed: matrix_basis is the frame's
+        ad = p.animation_data
+        nla = _nla_part(ad, with_keys=True) if ad is not None and len(ad.nla_tracks) else None  # strips move it too
         parts += [basis, tuple(p.delta_location),
                   tuple(p.delta_rotation_euler), tuple(p.delta_rotation_quaternion), tuple(p.delta_scale),
-                  is_animated(p), *_fcurves_parts(p), *_curve_settings(p)]
+                  is_animated(p), *_fcurves_parts(p), *_curve_settings(p), nla]
         if p.type in {"CURVE", "CURVES"}:
             parts += _path_parts(p)
     return parts
@@ -368,14 +370,35 @@ def _driver_part(d) -> tuple:
             len(d.modifiers), _floats(d.keyframe_points, "co", 2))
 
 
-def _nla_part(ad) -> tuple:
-    """The NLA settings of an ID's animation: action blending, tweak mode, tracks and strips."""
+def _action_fcurves(action) -> list:
+    """Every F-curve of ``action`` (each layer, strip and slot's channelbag on layered
+    actions): what its strips can play."""
+    if action is None:
+        return []
+    if not anim.LAYERED:
+        return list(action.fcurves)
+    return [fc for layer in action.layers for st in layer.strips for bag in st.channelbags for fc in bag.fcurves]
+
+
+def _strip_part(s, with_keys: bool) -> tuple:
+    """An NLA strip's settings; its influence and time as their F-curves where animated
+    (the value is the current frame's), and with ``with_keys`` the keys of its action."""
+    animated = (s.use_animated_influence, s.use_animated_time, s.use_animated_time_cyclic)
+    own = tuple(_fcurve_part(fc) for fc in s.fcurves) if any(animated) else ()
+    keys = tuple(_fcurve_part(fc) for fc in _action_fcurves(s.action)) if with_keys else ()
+    return (s.name, getattr(s.action, "name", None), getattr(getattr(s, "action_slot", None), "identifier", None),
+            s.frame_start, s.frame_end, s.action_frame_start, s.action_frame_end, s.scale, s.repeat, s.blend_type,
+            None if s.use_animated_influence else s.influence, s.mute, s.extrapolation, s.use_reverse,
+            s.blend_in, s.blend_out, s.use_auto_blend, animated, own, keys)
+
+
+def _nla_part(ad, with_keys: bool = False) -> tuple:
+    """The NLA settings of an ID's animation: action blending, tweak mode, tracks and
+    strips (``_strip_part``; ``with_keys``: the keys of their actions too)."""
     if ad is None:
         return ("no animation",)
-    strips = tuple((t.name, t.mute, t.is_solo, tuple(
-        (s.name, getattr(s.action, "name", None), s.frame_start, s.frame_end, s.action_frame_start,
-         s.action_frame_end, s.scale, s.repeat, s.blend_type, s.influence, s.mute, s.extrapolation, s.use_reverse)
-        for s in t.strips)) for t in ad.nla_tracks)
+    strips = tuple((t.name, t.mute, t.is_solo, tuple(_strip_part(s, with_keys) for s in t.strips))
+                   for t in ad.nla_tracks)
     return (getattr(ad.action, "name", None), ad.action_blend_type, ad.action_influence, ad.use_tweak_mode, strips)
 
 

@@ -41,5 +41,6 @@ def fit_sparse(f0: float, f1: float, values, slopes, tol: float, error_fn=None, 
         rounding = (f" (up to {worst * scale:.3g}{unit} once Blender rounds the keys to float32)"
                     if worst > fit.max_error * (1.0 + 1e-9) else "")
         notes.append(f"{what} has a key on every frame where the tolerance {tol * scale:.3g}{unit} cannot be met; the "
-                     f"largest error between frames is {fit.max_error * scale:.3g}{unit}{rounding}")
+                     f"largest error between frames is {fit.max_error * scale:.3g}{unit}{rounding}, measured at 8 "
+                     "samples a frame (at a sharp corner between them it can be somewhat larger)")
     return fit, notes

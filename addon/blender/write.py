@@ -519,8 +519,8 @@ def _end_scale(id_data, data_path: str, index: int, frame: float, written: dict)
         v[j] = fc.evaluate(frame) if fc is not None else static[i]
         w[j] = written.get(i, v[j])
     vv = float(v @ v)
-    if vv == 0:
-        return 1.0, None
+    if vv == 0:  # a zero axis (angle 0 or not): keep it, so the extrapolated axis stays the old one
+        return (1.0, float(v[index - 1])) if len(part) == 3 else (1.0, None)
     c = float(w @ v) / vv
     if len(part) == 3 and float(np.linalg.norm(w - c * v)) > 1e-6 * max(float(np.linalg.norm(w)), 1e-30):
         return 1.0, float(v[index - 1])

@@ -314,3 +314,92 @@ def test_update_after_leaving_tweak_mode_points_to_the_strip(scene):
         assert [o.status for o in out] == ["skipped"] and "NLA strip" in out[0].detail and "Tab" in out[0].detail
     assert len(bpy.data.actions) == actions and car.animation_data.action is None
     assert scene_fingerprint() == state
+
+
+def _strip_move(s):
+    s.frame_end += 10
+    s.frame_start += 10
+
+
+def _strip_scale(s):
+    s.scale = 1.5
+
+
+def _strip_influence(s):
+    s.use_animated_influence = True
+    s.influence = 0.5  # keyed at the current frame by Blender
+
+
+def _strip_keys(s):
+    from addon.blender.recipes import _action_fcurves
+
+    for fc in _action_fcurves(s.action):
+        k = fc.keyframe_points[1]
+        k.co.y += 0.4
+        k.handle_left.y += 0.4
+        k.handle_right.y += 0.4
+
+
+STRIP_EDITS = [_strip_move, _strip_scale, _strip_influence, _strip_keys]
+
+
+@pytest.mark.parametrize("edit", STRIP_EDITS, ids=[e.__name__.strip("_") for e in STRIP_EDITS])
+def test_a_parent_playing_from_nla_strips_is_watched(scene, edit):
+    """The parent's keys pushed down to an NLA strip: moving, scaling or re-weighting the
+    strip, or editing its keys, moves the child off its path: CHANGED, and Update Bakes
+    brings it back (it read up to date, 0.03 to 0.06 L off)."""
+    rig, car, road = _parented_car()
+    ad = rig.animation_data
+    ad.nla_tracks.new().strips.new("Move", 1, ad.action)
+    ad.action = None
+    select([car], road)
+    assert bpy.ops.spline_motion.bake_along_curve() == {"FINISHED"}
+    assert _off_path(car, road) < 1e-5
+    edit(ad.nla_tracks[0].strips[0])
+    bpy.context.view_layer.update()
+    assert _off_path(car, road) > 1e-3
+    assert recipes.state(scene, car, car.spline_motion_bakes[0]) == recipes.CHANGED
+    assert bpy.ops.spline_motion.update_bakes() == {"FINISHED"}
+    assert _off_path(car, road) < 1e-5
+
+
+def test_an_animated_strip_influence_does_not_flicker_the_state(scene):
+    """A strip influence keyed 0.5 -> 1.0: the bake reads up to date at every frame (the
+    influence's F-curve is the input, not its value at the current frame)."""
+    rig, car, road = _parented_car()
+    ad = rig.animation_data
+    strip = ad.nla_tracks.new().strips.new("Move", 1, ad.action)
+    ad.action = None
+    strip.use_animated_influence = True
+    for f, v in ((1, 0.5), (40, 1.0)):
+        strip.influence = v
+        strip.keyframe_insert("influence", frame=f)
+    select([car], road)
+    assert bpy.ops.spline_motion.bake_along_curve() == {"FINISHED"}
+    for f in (1, 20, 40):
+        scene.frame_set(f)
+        assert recipes.state(scene, car, car.spline_motion_bakes[0]) == recipes.UP_TO_DATE
+
+
+def test_axis_angle_zero_axis_first_key_keeps_its_extrapolation(scene):
+    scene.frame_start, scene.frame_end = 1, 40
+    ob = bpy.data.objects.new("Prop", None)
+    scene.collection.objects.link(ob)
+    ob.rotation_mode = "AXIS_ANGLE"
+    for f, value in ((10, (0.0, 0.0, 0.0, 0.0)), (20, (0.8, 0.3, 0.4, 0.87)), (30, (1.6, 0.0, 1.0, 0.2))):
+        ob.rotation_axis_angle = value
+        ob.keyframe_insert("rotation_axis_angle", frame=f)
+    for fc in anim.channels(ob):
+        fc.extrapolation = "LINEAR"
+
+    def played():
+        out = []
+        for f in list(range(1, 10)) + list(range(31, 40)):
+            scene.frame_set(f)
+            out.append(np.array(ob.matrix_world, float))
+        return np.array(out)
+
+    before = played()
+    select([], ob)
+    assert bpy.ops.spline_motion.smooth_rotation() == {"FINISHED"}
+    assert np.abs(played() - before).max() < 1e-5
