@@ -131,8 +131,11 @@ def _rebake_group(context, scene, bake_id: str, members: list, states: list, for
     labels = [recipes.target_label(ob, ob.spline_motion_bakes[i]) for ob, i in members]
     edited = [name for name, st in zip(labels, states) if st == recipes.EDITED]
     if recipes.NO_BONE in states:
-        return [Outcome(name, "skipped", "its bone is no longer in the armature (deleted or renamed): bake it again")
-                for name in labels]
+        gone = ", ".join(name for name, st in zip(labels, states) if st == recipes.NO_BONE)
+        return [Outcome(name, "skipped", "its bone is no longer in the armature (deleted or renamed): bake it again"
+                        if st == recipes.NO_BONE else f"baked together with {gone}, whose bone is no longer in the "
+                        "armature (deleted or renamed): the group is updated as a whole or not at all; bake it "
+                        "again") for name, st in zip(labels, states)]
     if recipes.NO_PATH in states:
         return [Outcome(name, "skipped", "its path is no longer in the scene") for name in labels]
     stripped = sorted({ob.name for ob, _i in members if _keys_in_strips(ob)})

@@ -369,6 +369,20 @@ def test_a_renamed_bone_reads_bone_missing_and_is_skipped(scene):
     assert np.array_equal(key_values(arm, 'pose.bones["Hand"].location'), keys)
 
 
+def test_a_renamed_follower_is_named_as_the_missing_one(scene):
+    """A train of Tip and Free; Free renamed: Free's outcome says its bone is gone, Tip's
+    that it was baked together with the missing one (review 7 found Tip blamed)."""
+    path, arm = bake(("Tip", "Free"), spacing=SPACING, start_offset=2 * SPACING)
+    arm.pose.bones["Free"].name = "Spare"
+    edit_path(path)
+    outcomes = {o.name: o for o in update_bakes(bpy.context, scene)}
+    assert {o.status for o in outcomes.values()} == {"skipped"}
+    free = next(o for name, o in outcomes.items() if name.endswith("Free"))
+    tip = next(o for name, o in outcomes.items() if name.endswith("Tip"))
+    assert "its bone is no longer in the armature" in free.detail
+    assert tip.detail.startswith("baked together with") and "Free" in tip.detail
+
+
 def test_a_shift_d_copy_of_the_armature_follows_the_path_too(scene):
     path, arm = bake()
     bpy.ops.object.mode_set(mode="OBJECT")
