@@ -113,15 +113,6 @@ def _groups(scene, obs) -> dict:
     return _members(scene, {r.bake_id for ob in obs for r in ob.spline_motion_bakes})
 
 
-def _keys_in_strips(ob) -> bool:
-    """True when ``ob`` plays no active action but NLA strips (an action pushed down, or
-    tweak mode left): its baked keys are in a strip, which an update must not cover with
-    a new action."""
-    ad = ob.animation_data
-    return (ad is not None and ad.action is None and not ad.use_tweak_mode
-            and any(s.action is not None for t in ad.nla_tracks for s in t.strips))
-
-
 def _rebake_group(context, scene, bake_id: str, members: list, states: list, force: bool,
                   scoped: set) -> list[Outcome]:
     """Update one bake group (``members``: [(object, recipe index)], ``states`` theirs);
@@ -138,7 +129,7 @@ def _rebake_group(context, scene, bake_id: str, members: list, states: list, for
                         "again") for name, st in zip(labels, states)]
     if recipes.NO_PATH in states:
         return [Outcome(name, "skipped", "its path is no longer in the scene") for name in labels]
-    stripped = sorted({ob.name for ob, _i in members if _keys_in_strips(ob)})
+    stripped = sorted({ob.name for ob, _i in members if recipes.keys_in_strips(ob)})
     if stripped:  # a re-bake would make a new action over the strip: the keys are to be edited in tweak mode
         return [Outcome(name, "skipped", f"the keys of {', '.join(stripped)} are in an NLA strip now, with no "
                         "active action: select that strip and press Tab (tweak mode), then update")

@@ -49,8 +49,9 @@ from .targets import is_animated, is_static, nla_time, static_map
 
 UP_TO_DATE, CHANGED, EDITED, NO_PATH = "UP_TO_DATE", "CHANGED", "EDITED", "NO_PATH"
 NO_BONE = "NO_BONE"  # a bone recipe whose bone is no longer in its armature (deleted or renamed)
+IN_STRIP = "IN_STRIP"  # the keys are in an NLA strip with no active action (tweak mode left, or pushed down)
 STATE_TEXT = {UP_TO_DATE: "up to date", CHANGED: "path changed", EDITED: "edited by hand", NO_PATH: "path missing",
-              NO_BONE: "bone missing"}
+              NO_BONE: "bone missing", IN_STRIP: "keys in an NLA strip"}
 KEY_EPS = 1e-3  # frames: keys this close to the baked range belong to it
 
 
@@ -770,11 +771,13 @@ def _inputs_changed(scene, ob, recipe) -> bool:
 
 
 def state(scene, ob, recipe) -> str:
-    """UP_TO_DATE, CHANGED (inputs changed), EDITED (keys edited by hand), NO_PATH, or
-    NO_BONE (a bone recipe whose bone is gone). ``ob`` is the object that carries the
+    """UP_TO_DATE, CHANGED (inputs changed), EDITED (keys edited by hand), NO_PATH,
+    NO_BONE (a bone recipe whose bone is gone), or IN_STRIP (``keys_in_strips``). ``ob`` is the object that carries the
     recipe (for a bone: its armature object, whose action holds the keys)."""
     if target_of(ob, recipe) is None:
         return NO_BONE
+    if keys_in_strips(ob):
+        return IN_STRIP
     if _keys_edited(ob, recipe):
         return EDITED
     if not path_present(recipe, scene):
@@ -784,8 +787,17 @@ def state(scene, ob, recipe) -> str:
 
 def stale(scene, ob, recipe) -> bool:
     """``state(...) == CHANGED``, cheaply: the keys are read only when the inputs changed."""
-    return (target_of(ob, recipe) is not None and path_present(recipe, scene) and _inputs_changed(scene, ob, recipe)
-            and not _keys_edited(ob, recipe))
+    return (target_of(ob, recipe) is not None and not keys_in_strips(ob) and path_present(recipe, scene)
+            and _inputs_changed(scene, ob, recipe) and not _keys_edited(ob, recipe))
+
+
+def keys_in_strips(ob) -> bool:
+    """True when ``ob`` plays no active action but NLA strips (an action pushed down, or
+    tweak mode left): its baked keys are in a strip, which an update must not cover with
+    a new action."""
+    ad = ob.animation_data
+    return (ad is not None and ad.action is None and not ad.use_tweak_mode
+            and any(s.action is not None for t in ad.nla_tracks for s in t.strips))
 
 
 def baked_objects(scene) -> list:

@@ -305,6 +305,8 @@ def test_update_after_leaving_tweak_mode_points_to_the_strip(scene):
     select([car], road)
     assert bpy.ops.spline_motion.bake_along_curve() == {"FINISHED"}
     car.animation_data.use_tweak_mode = False
+    assert recipes.state(scene, car, car.spline_motion_bakes[0]) == recipes.IN_STRIP  # not "edited by hand"
+    assert not recipes.stale(scene, car, car.spline_motion_bakes[0])
     actions = len(bpy.data.actions)
     state = scene_fingerprint()
     from addon.blender.ops_update import update_bakes
