@@ -42,14 +42,7 @@ from .ops_common import (
     selected_others,
 )
 from .ops_curve import _distinct
-from .write import (
-    TRANSFORM_GROUP,
-    ChannelKeys,
-    keep_linear_extrapolation,
-    linear_extrapolation_ends,
-    validate,
-    write_channels,
-)
+from .write import TRANSFORM_GROUP, ChannelKeys, validate, write_channels
 
 ARC_TOL = 1e-10
 # F-curves evaluate in float32 (as Blender does): a tighter tolerance only chases rounding noise.
@@ -328,9 +321,7 @@ def run_retime(context, scene, objects, opts) -> str:
         validate(ob.id_data, keys, rng)
     parts = []
     for ob, keys, rng, length, (lo, hi), note in plans:
-        ends = linear_extrapolation_ends(ob.id_data, keys)
-        write_channels(ob.id_data, keys, frame_range=rng, new_action=opts.new_action)
-        keep_linear_extrapolation(ends)
+        write_channels(ob.id_data, keys, frame_range=rng, new_action=opts.new_action, keep_extrapolation=True)
         fps = scene_fps(scene)
         speed = f"{lo * fps:.6g}" if np.isclose(lo, hi, rtol=1e-9) else f"{lo * fps:.6g} to {hi * fps:.6g}"
         parts.append(f"{label(ob)}: length {length:.6g} over frames {anim.frames_text(ob.id_data, *rng)} at "

@@ -35,14 +35,7 @@ from .ops_common import (
 )
 from .ops_retime import sparse_warning, whole_key_frames
 from .read_keys import COMPONENTS, needed_components, no_keys_advice
-from .write import (
-    TRANSFORM_GROUP,
-    ChannelKeys,
-    keep_linear_extrapolation,
-    linear_extrapolation_ends,
-    validate,
-    write_channels,
-)
+from .write import TRANSFORM_GROUP, ChannelKeys, validate, write_channels
 
 FD_STEP = 1e-3  # frames: central differences of Euler / axis-angle slopes for sparse keys
 
@@ -600,7 +593,7 @@ def write_planned(plans, new_action: bool = False) -> None:
         for id_data, rng, keys in groups.values():
             validate(id_data, keys, rng)
     for id_data, rng, keys in groups.values():
-        write_channels(id_data, keys, frame_range=rng, new_action=new_action)
+        write_channels(id_data, keys, frame_range=rng, new_action=new_action, keep_extrapolation=True)
 
 
 def _stacks(opts, targets: list) -> list[list[int]]:
@@ -694,9 +687,7 @@ def run_smooth(context, scene, objects, opts) -> str:
         raise SplineMotionError("select the objects (or, in Pose Mode, the bones) whose rotation keys should be "
                                 "smoothed")
     plans = plan_all(objects, opts, context)
-    ends = [e for owner, keys, _rng, _note in plans for e in linear_extrapolation_ends(owner.id_data, keys)]
     write_planned(plans, opts.new_action)
-    keep_linear_extrapolation(ends)
     parts = []
     for owner, keys, rng, note in plans:
         channel = keys[0].data_path.rsplit(".", 1)[-1]

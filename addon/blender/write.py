@@ -359,6 +359,7 @@ def write_channels(
     new_action: bool = False,
     action_name: str | None = None,
     validated: bool = False,
+    keep_extrapolation: bool = False,
 ) -> WriteResult:
     """Write ``keys`` into the F-curves of ``id_data``.
 
@@ -367,10 +368,14 @@ def write_channels(
     new_action : bake into a copy of the current action (see ``copy_action``), leaving
         the original intact.
     validated : the caller has just run ``validate`` on the same keys and range (not run again).
+    keep_extrapolation : where the keys replace the end keys of an F-curve with Linear
+        extrapolation, keep what it plays beyond them (``linear_extrapolation_ends``):
+        for rewrites that keep the end values (smoothing, re-timing), not for bakes.
     Validates everything first (``ValueError``, nothing changed), then writes.
     """
     if not validated:
         validate(id_data, keys, frame_range)
+    ends = linear_extrapolation_ends(id_data, keys) if keep_extrapolation else []
     enums = _enums()
     chans = copy_action(id_data, action_name) if new_action else anim.channels(id_data, create=True)
     result = WriteResult(action=chans.action)
@@ -384,6 +389,7 @@ def write_channels(
         result.keys_written += ck.frames.size
         result.keys_replaced += replaced
         result.channels.append(f"{ck.data_path}[{ck.index}]")
+    keep_linear_extrapolation(ends)
     id_data.update_tag()
     return result
 

@@ -8,6 +8,7 @@ from another test module (blender-facts, "Found while building").
 from __future__ import annotations
 
 import bpy
+import numpy as np
 from mathutils import Quaternion
 
 
@@ -120,3 +121,71 @@ def edit_road(road, dx=1.0) -> None:
     bp.co.x += dx
     bp.handle_left.x += 1.3 * dx
     bp.handle_right.y -= 0.7 * dx
+
+
+# ------------------------------------------------------------------- roads and measures
+def add_road(location=(0.0, 0.0, 0.0), rotation=(0.0, 0.0, 0.0), resolution: int | None = None):
+    """Add > Curve > Bezier named 'Road' (one segment), at ``location`` and ``rotation``;
+    ``resolution``: its Resolution U."""
+    bpy.ops.curve.primitive_bezier_curve_add(location=location, rotation=rotation)
+    road = bpy.context.active_object
+    road.name = "Road"
+    if resolution is not None:
+        road.data.resolution_u = resolution
+    return road
+
+
+def segment_points(road, n: int) -> np.ndarray:
+    """The first Bezier segment of ``road``'s first spline in world space at n parameters,
+    by the Bernstein formula in float64 (an oracle independent of the add-on): (n, 3)."""
+    bp = road.data.splines[0].bezier_points
+    p0, p1, p2, p3 = (np.array(v, float) for v in (bp[0].co, bp[0].handle_right, bp[1].handle_left, bp[1].co))
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    pts = (1 - t) ** 3 * p0 + 3 * (1 - t) ** 2 * t * p1 + 3 * (1 - t) * t ** 2 * p2 + t ** 3 * p3
+    m = np.array(road.matrix_world, float)
+    return pts @ m[:3, :3].T + m[:3, 3]
+
+
+def polyline_distance(p, pts: np.ndarray) -> float:
+    """Distance from the point ``p`` (3,) to the polyline through ``pts`` (n, 3): to its
+    nearest chord, not its nearest vertex."""
+    p = np.asarray(p, float)
+    a, ab = pts[:-1], np.diff(pts, axis=0)
+    u = np.clip(((p - a) * ab).sum(axis=1) / (ab * ab).sum(axis=1), 0.0, 1.0)[:, None]
+    return float(np.linalg.norm(a + u * ab - p, axis=1).min())
+
+
+def push_down(ob, start: int, tweak: bool = False):
+    """NLA Editor > Push Down: ``ob``'s action into a new strip at ``start`` (selected),
+    no active action left; ``tweak``: then edit the strip in tweak mode (Tab). The strip."""
+    ad = ob.animation_data
+    strip = ad.nla_tracks.new().strips.new(ad.action.name, start, ad.action)
+    strip.select = True
+    ad.action = None
+    ad.use_tweak_mode = tweak
+    return strip
+
+
+def drawn_polyline(road) -> np.ndarray:
+    """(k, 3) world points of the polyline Blender draws for ``road`` (the evaluated
+    curve's mesh; for a curve without volume, its tessellated path)."""
+    ev = road.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    mesh = ev.to_mesh()
+    try:
+        verts = np.empty(3 * len(mesh.vertices), np.float32)
+        mesh.vertices.foreach_get("co", verts)
+    finally:
+        ev.to_mesh_clear()
+    m = np.array(ev.matrix_world, dtype=float)
+    return verts.reshape(-1, 3).astype(float) @ m[:3, :3].T + m[:3, 3]
+
+
+def played_positions(scene, ob, frames) -> np.ndarray:
+    """(n, 3) world positions of ``ob`` as Blender plays them at the whole ``frames``;
+    the scene is left at the first of them."""
+    out = []
+    for f in frames:
+        scene.frame_set(f)
+        out.append(np.array(ob.matrix_world.translation))
+    scene.frame_set(frames[0])
+    return np.array(out)

@@ -17,6 +17,7 @@ from mathutils import Quaternion
 
 import addon
 from addon.blender import anim
+from tests.blender import scenes
 from tests.blender.scene_state import _fcurve_bytes
 
 KEY_FRAMES = (1, 21, 41, 61, 81)
@@ -71,13 +72,8 @@ def make_rig(scene):
 
 
 def select_bones(arm, names):
-    """Select exactly ``names``: PoseBone.select from 5.0, Bone.select in 4.x."""
-    for pb in arm.pose.bones:
-        if "select" in pb.bl_rna.properties:
-            pb.select = pb.name in names
-        else:
-            pb.bone.select = pb.name in names
-    bpy.context.view_layer.update()
+    """Select exactly ``names`` (``scenes.select_bones``, without asking the context)."""
+    scenes.select_bones(arm, names, check=False)
 
 
 def fcurves(arm) -> dict:

@@ -22,7 +22,7 @@ from mathutils import Vector
 
 import addon
 from tests.blender.scene_state import scene_fingerprint
-from tests.blender.scenes import select
+from tests.blender.scenes import drawn_polyline, played_positions, select
 
 F0, F1 = 1, 40
 HAS_GEOMETRY = hasattr(bpy.types.Object, "evaluated_geometry")  # Blender 4.3 and later
@@ -83,23 +83,11 @@ def _follow_path(road, n: int = 801) -> np.ndarray:
 
 
 def _mesh(road) -> np.ndarray:
-    """(k, 3) world points of Blender's evaluated polyline (the mesh of a curve without
-    volume)."""
-    ev = road.evaluated_get(bpy.context.evaluated_depsgraph_get())
-    mesh = ev.to_mesh()
-    m = np.array(ev.matrix_world, dtype=float)
-    verts = np.array([tuple(v.co) for v in mesh.vertices], dtype=float) @ m[:3, :3].T + m[:3, 3]
-    ev.to_mesh_clear()
-    return verts
+    return drawn_polyline(road)
 
 
 def _played(scene, ob) -> np.ndarray:
-    out = []
-    for f in range(F0, F1 + 1):
-        scene.frame_set(f)
-        out.append(np.array(ob.matrix_world.translation))
-    scene.frame_set(F0)
-    return np.array(out)
+    return played_positions(scene, ob, range(F0, F1 + 1))
 
 
 def _project(points: np.ndarray, poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -20,6 +20,7 @@ from mathutils import Quaternion, Vector
 import addon
 from addon.blender import anim
 from tests.blender.scene_state import _fcurve_bytes, scene_fingerprint
+from tests.blender.scenes import add_road, segment_points, select, select_bones
 
 Z = Vector((0.0, 0.0, 1.0))
 HEAD_KEYS = ((1, Quaternion()), (11, Quaternion(Z, 1.4)), (21, -Quaternion(Z, 2.6)), (31, Quaternion((1, 0, 0), 1.0)))
@@ -91,16 +92,9 @@ def _editable(ob):
 
 
 def _pose(arm, bone: str) -> None:
-    for ob in bpy.context.view_layer.objects:
-        ob.select_set(False)
-    arm.select_set(True)
-    bpy.context.view_layer.objects.active = arm
+    select([], arm)
     bpy.ops.object.mode_set(mode="POSE")
-    for pb in arm.pose.bones:
-        if "select" in pb.bl_rna.properties:
-            pb.select = pb.name == bone
-        else:
-            pb.bone.select = pb.name == bone
+    select_bones(arm, {bone}, check=False)
 
 
 def _played_head(arm, frames) -> list[Quaternion]:
@@ -156,30 +150,15 @@ def test_linked_action_without_new_action_is_refused(shot):
 
 def test_non_editable_override_is_refused(shot):
     prop = shot["Prop"]
-    for ob in bpy.context.view_layer.objects:
-        ob.select_set(False)
-    prop.select_set(True)
-    bpy.context.view_layer.objects.active = prop
+    select([], prop)
     before = scene_fingerprint()
     with pytest.raises(RuntimeError, match="Make Editable"):
         bpy.ops.spline_motion.smooth_rotation(new_action=True)
     assert scene_fingerprint() == before
 
 
-def _road():
-    bpy.ops.curve.primitive_bezier_curve_add(location=(0.0, 1.0, 0.0), rotation=(0.0, 0.0, 0.4))
-    road = bpy.context.active_object
-    road.name = "Road"
-    return road
-
-
 def _bake(obs, road, **props):
-    for ob in bpy.context.view_layer.objects:
-        ob.select_set(False)
-    for ob in obs:
-        ob.select_set(True)
-    road.select_set(True)
-    bpy.context.view_layer.objects.active = road
+    select(obs, road)
     return bpy.ops.spline_motion.bake_along_curve(**props)
 
 
@@ -194,27 +173,14 @@ def _positions(ob, frames) -> np.ndarray:
     return np.array(out)
 
 
-def _road_dense(road, n: int = 100001) -> tuple[np.ndarray, np.ndarray]:
-    """The road's single Bezier segment in world space, sampled at n parameters by the
-    Bernstein formula in float64: (points (n, 3), arc length (n,) from the start, by
-    chords: within 1e-9 of the truth at this density)."""
-    bp = road.data.splines[0].bezier_points
-    p0, p1 = np.array(bp[0].co), np.array(bp[0].handle_right)
-    p2, p3 = np.array(bp[1].handle_left), np.array(bp[1].co)
-    t = np.linspace(0.0, 1.0, n)[:, None]
-    pts = (1 - t) ** 3 * p0 + 3 * (1 - t) ** 2 * t * p1 + 3 * (1 - t) * t ** 2 * p2 + t ** 3 * p3
-    m = np.array(road.matrix_world, np.float64)
-    pts = pts @ m[:3, :3].T + m[:3, 3]
-    return pts, np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
-
-
 def test_override_without_action_bakes_along_a_local_path_and_says_it_is_not_live(shot):
     bare = _editable(shot["Bare"])
-    road = _road()
+    road = add_road(location=(0.0, 1.0, 0.0), rotation=(0.0, 0.0, 0.4))
     assert _bake([bare], road) == {"FINISHED"}
     assert len(bare.spline_motion_bakes) == 0 and len(road.spline_motion_bakes) == 0
     pos = _positions(bare, range(1, 32))
-    pts, arc = _road_dense(road)
+    pts = segment_points(road, 100001)
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])  # by chords: 1e-9
     gap = np.linalg.norm(pos[:, None, :] - pts[None, :, :], axis=2)
     assert gap.min(axis=1).max() < 1e-5 * arc[-1]  # on the path
     s = arc[gap.argmin(axis=1)]  # where along it (to 1e-5 of its length, the sampling)
@@ -224,7 +190,7 @@ def test_override_without_action_bakes_along_a_local_path_and_says_it_is_not_liv
 def test_override_with_linked_action_bakes_with_new_action_and_keeps_its_other_keys(shot):
     prop = _editable(shot["Prop"])
     linked = prop.animation_data.action
-    road = _road()
+    road = add_road(location=(0.0, 1.0, 0.0), rotation=(0.0, 0.0, 0.4))
     before = scene_fingerprint()
     with pytest.raises(RuntimeError, match="turn on New Action"):
         _bake([prop], road)
@@ -247,8 +213,7 @@ def test_linked_object_without_override_is_refused(tmp_path):
         dst.objects = ["Prop"]
     prop = dst.objects[0]
     bpy.context.scene.collection.objects.link(prop)
-    prop.select_set(True)
-    bpy.context.view_layer.objects.active = prop
+    select([], prop)
     before = scene_fingerprint()
     with pytest.raises(RuntimeError, match="linked from another file.*library override"):
         bpy.ops.spline_motion.smooth_rotation(new_action=True)

@@ -24,7 +24,7 @@ from mathutils import Quaternion, Vector
 import addon
 from addon.blender import anim
 from tests.blender.scene_state import scene_fingerprint
-from tests.blender.scenes import select, select_bones
+from tests.blender.scenes import add_road, drawn_polyline, polyline_distance, push_down, select, select_bones
 
 
 @pytest.fixture
@@ -116,18 +116,11 @@ def test_path_hooked_to_another_object_still_bakes_on_the_path(scene):
     empty.location.z += 0.5
     cube = _cube()
     assert _bake([cube], road) == {"FINISHED"}
-    dg = bpy.context.evaluated_depsgraph_get()
-    ev = road.evaluated_get(dg)
-    mesh = ev.to_mesh()
-    drawn = np.array([road.matrix_world @ v.co for v in mesh.vertices])
-    ev.to_mesh_clear()
-    a, ab = drawn[:-1], np.diff(drawn, axis=0)
+    drawn = drawn_polyline(road)
     far = 0.0
     for f in (1, 13, 25, 37, 50):
         scene.frame_set(f)
-        p = np.array(cube.matrix_world.translation)
-        u = np.clip(((p - a) * ab).sum(axis=1) / (ab * ab).sum(axis=1), 0.0, 1.0)[:, None]
-        far = max(far, np.linalg.norm(a + u * ab - p, axis=1).min())  # to the nearest chord
+        far = max(far, polyline_distance(cube.matrix_world.translation, drawn))
     assert far < 1e-4  # on the drawn polyline (its chords sag less than 1e-5 at this resolution)
 
 
@@ -219,7 +212,7 @@ def test_a_muted_group_is_refused_where_it_mutes_and_smoothed_where_it_plays(sce
 
 
 def test_baking_into_a_muted_location_channel_is_refused_before_writing(scene):
-    road = _road_hooked_to_nothing()
+    road = add_road()
     cube = _cube()
     cube.keyframe_insert("location", frame=1)
     anim.channels(cube).find("location", 1).mute = True
@@ -240,13 +233,6 @@ def test_keys_to_curve_from_muted_keys_is_refused(scene):
     with pytest.raises(RuntimeError, match=r"location\[0\].* is muted: Blender does not play its keys"):
         bpy.ops.spline_motion.keys_to_curve()
     assert len(bpy.data.objects) == n
-
-
-def _road_hooked_to_nothing():
-    bpy.ops.curve.primitive_bezier_curve_add()
-    road = bpy.context.active_object
-    road.name = "Road"
-    return road
 
 
 # ------------------------------------------------------------------- Linear extrapolation
@@ -391,17 +377,9 @@ def test_hooked_filled_2d_path_is_refused_for_its_fill(scene):
         assert _bake([cube], road) == {"FINISHED"}
 
 
-def _push_down(ob):
-    """NLA Editor > Push Down: the action into a new strip, none left active."""
-    ad = ob.animation_data
-    action = ad.action
-    ad.nla_tracks.new().strips.new(action.name, int(action.frame_range[0]), action)
-    ad.action = None
-
-
 def test_keys_pushed_down_to_an_nla_strip_are_pointed_to(scene):
     arm, _pb = _keyed_bone()
-    _push_down(arm)
+    push_down(arm, 1)
     with pytest.raises(RuntimeError, match=r"no keys on .*NLA strip.*tweak mode"):
         bpy.ops.spline_motion.smooth_rotation()
     bpy.ops.object.mode_set(mode="OBJECT")
@@ -409,7 +387,7 @@ def test_keys_pushed_down_to_an_nla_strip_are_pointed_to(scene):
     for f, x in ((1, 0.0), (10, 2.0)):
         cube.location.x = x
         cube.keyframe_insert("location", frame=f)
-    _push_down(cube)
+    push_down(cube, 1)
     select([], cube)
     with pytest.raises(RuntimeError, match=r"NLA strip.*tweak mode"):
         bpy.ops.spline_motion.retime_motion()

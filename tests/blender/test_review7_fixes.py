@@ -27,7 +27,7 @@ from mathutils import Euler
 import addon
 from addon.blender import anim, recipes
 from tests.blender.scene_state import scene_fingerprint
-from tests.blender.scenes import select
+from tests.blender.scenes import add_road, polyline_distance, push_down, segment_points, select
 
 
 @pytest.fixture
@@ -38,34 +38,16 @@ def scene(scene):
 
 
 def _road():
-    """Add > Curve > Bezier, moved and turned, resolution 64."""
-    bpy.ops.curve.primitive_bezier_curve_add(location=(0.5, -1.0, 0.0), rotation=(0.0, 0.0, 0.4))
-    road = bpy.context.active_object
-    road.name = "Road"
-    road.data.resolution_u = 64
-    return road
-
-
-def _road_dense(road, n: int = 20001) -> np.ndarray:
-    """The road's Bezier in world space by the Bernstein formula in float64: (n, 3)."""
-    bp = road.data.splines[0].bezier_points
-    p = [np.array(v, float) for v in (bp[0].co, bp[0].handle_right, bp[1].handle_left, bp[1].co)]
-    t = np.linspace(0.0, 1.0, n)[:, None]
-    pts = (1 - t) ** 3 * p[0] + 3 * (1 - t) ** 2 * t * p[1] + 3 * (1 - t) * t ** 2 * p[2] + t ** 3 * p[3]
-    m = np.array(road.matrix_world, float)
-    return pts @ m[:3, :3].T + m[:3, 3]
+    return add_road(location=(0.5, -1.0, 0.0), rotation=(0.0, 0.0, 0.4), resolution=64)
 
 
 def _off_path(ob, road) -> float:
     """Largest distance (over frames 1..40) of ``ob``'s world position from the road."""
-    pts = _road_dense(road)
-    a, ab = pts[:-1], np.diff(pts, axis=0)
+    pts = segment_points(road, 20001)
     far = 0.0
     for f in range(1, 41, 3):
         bpy.context.scene.frame_set(f)
-        p = np.array(ob.matrix_world.translation, float)
-        u = np.clip(((p - a) * ab).sum(axis=1) / (ab * ab).sum(axis=1), 0.0, 1.0)[:, None]
-        far = max(far, float(np.linalg.norm(a + u * ab - p, axis=1).min()))  # to the nearest chord
+        far = max(far, polyline_distance(ob.matrix_world.translation, pts))
     return far
 
 
@@ -224,10 +206,7 @@ def test_sparse_keys_short_of_the_tolerance_give_a_warning(scene, capfd):
 
 def _tweak(ob, start: int):
     """Push the action down to an NLA strip at ``start`` and edit it in tweak mode."""
-    ad = ob.animation_data
-    ad.nla_tracks.new().strips.new("Move", start, ad.action).select = True
-    ad.action = None
-    ad.use_tweak_mode = True
+    push_down(ob, start, tweak=True)
 
 
 def _speeds(ob, frames) -> np.ndarray:
@@ -352,8 +331,7 @@ def test_a_parent_playing_from_nla_strips_is_watched(scene, edit):
     brings it back (it read up to date, 0.03 to 0.06 L off)."""
     rig, car, road = _parented_car()
     ad = rig.animation_data
-    ad.nla_tracks.new().strips.new("Move", 1, ad.action)
-    ad.action = None
+    push_down(rig, 1)
     select([car], road)
     assert bpy.ops.spline_motion.bake_along_curve() == {"FINISHED"}
     assert _off_path(car, road) < 1e-5
@@ -369,9 +347,7 @@ def test_an_animated_strip_influence_does_not_flicker_the_state(scene):
     """A strip influence keyed 0.5 -> 1.0: the bake reads up to date at every frame (the
     influence's F-curve is the input, not its value at the current frame)."""
     rig, car, road = _parented_car()
-    ad = rig.animation_data
-    strip = ad.nla_tracks.new().strips.new("Move", 1, ad.action)
-    ad.action = None
+    strip = push_down(rig, 1)
     strip.use_animated_influence = True
     for f, v in ((1, 0.5), (40, 1.0)):
         strip.influence = v
